@@ -1,0 +1,70 @@
+"""The ``fbm`` command line: build the bridge, generate C, scan a model's path."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .errors import BridgeError, ModelError
+
+
+def _cmd_build_bridge(args):
+    from .bridge import build_bridge
+
+    print("building the Pinocchio-CasADi bridge (about 2 minutes, 4 GB of memory)...", flush=True)
+    build_bridge()
+    print("bridge built")
+
+
+def _cmd_generate(args):
+    from .generate import generate
+    from .paths import relative
+
+    for name in args.models:
+        out = generate(name)
+        print(f"{name}: generated {relative(out)}/")
+
+
+def _cmd_path_scan(args):
+    from .pathscan import format_table, scan_path
+
+    rows = scan_path(args.model, samples=args.samples)
+    print(format_table(rows))
+
+
+def build_parser():
+    """The argument parser of ``fbm`` (its ``--help`` is the reference of the command line)."""
+    parser = argparse.ArgumentParser(
+        prog="fbm",
+        description="Reaction control of flexible-base manipulators: symbolic terms from "
+                    "Pinocchio's CasADi interface, generated C, simulation and analysis.")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p = sub.add_parser("build-bridge", help="compile the Pinocchio-CasADi bridge (done by make setup)")
+    p.set_defaults(run=_cmd_build_bridge)
+
+    p = sub.add_parser("generate", help="generate C and manifest.json into generated/<model>/")
+    p.add_argument("models", nargs="+", metavar="MODEL", help="model name under models/, or a model folder")
+    p.set_defaults(run=_cmd_generate)
+
+    p = sub.add_parser("path-scan",
+                       help="det A along the model's straight tip path (pseudo-inverse resolution)")
+    p.add_argument("model", metavar="MODEL")
+    p.add_argument("--samples", type=int, default=11, help="rows of the table (default: 11)")
+    p.set_defaults(run=_cmd_path_scan)
+    return parser
+
+
+def main(argv=None):
+    """Entry point of the ``fbm`` console script; returns the exit status."""
+    args = build_parser().parse_args(argv)
+    try:
+        args.run(args)
+    except (ModelError, BridgeError) as e:
+        print(f"fbm: error: {e}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,25 @@
+"""Exceptions raised when a model, a bridge run or a generation step is given bad input."""
+
+
+class ModelError(ValueError):
+    """A model file or its URDF is not usable; the message names the problem."""
+
+
+class ModelFileError(ModelError):
+    """The model file cannot be read: missing, malformed TOML, missing or unknown keys."""
+
+
+class UnknownNameError(ModelError):
+    """A joint or frame named in the model file does not exist in the URDF."""
+
+
+class ParameterError(ModelError):
+    """A physical parameter is out of range (for instance a non-positive mass or stiffness)."""
+
+
+class DimensionError(ModelError):
+    """A list in the model file has the wrong length for the joints it describes."""
+
+
+class BridgeError(RuntimeError):
+    """The Pinocchio-to-CasADi bridge cannot be built or did not run."""

@@ -1,0 +1,43 @@
+"""Where things live in the repository: one place for every path the tools use."""
+
+from pathlib import Path
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+MODELS_DIR = REPO_ROOT / "models"
+GENERATED_DIR = REPO_ROOT / "generated"
+BUILD_DIR = REPO_ROOT / "build"
+OUT_DIR = REPO_ROOT / "out"
+BRIDGE_SOURCE = REPO_ROOT / "codegen" / "bridge" / "pin_casadi_bridge.cpp"
+BRIDGE_EXE = BUILD_DIR / "bridge" / "pin_casadi_bridge"
+
+
+def relative(path):
+    """Return ``path`` relative to the repository root, as a POSIX string.
+
+    Parameters
+    ----------
+    path : str or Path
+        A path inside the repository.
+
+    Returns
+    -------
+    str
+        The path relative to the repository root (no absolute paths in generated files).
+    """
+    return Path(path).resolve().relative_to(REPO_ROOT).as_posix()
+
+
+def model_dir(name):
+    """Return the folder of model ``name`` under ``models/``."""
+    return MODELS_DIR / name
+
+
+def generated_dir(name):
+    """Return the folder of the generated C for model ``name``."""
+    return GENERATED_DIR / name
+
+
+def library_path(name, kind="shared"):
+    """Return the built library of model ``name`` (``kind`` is 'shared' or 'static')."""
+    suffix = {"shared": ".so", "static": ".a"}[kind]
+    return BUILD_DIR / name / f"lib{name}{suffix}"

@@ -1,0 +1,79 @@
+"""The dynamic-singularity measure along a model's straight tip path, on a still base.
+
+The arm follows the path with the pseudo-inverse of ``J_e`` (what the paper's VS controller does
+while the base is at rest: the null-space term vanishes with ``V_b = 0``): in small steps, each a
+minimum-norm joint increment ``J_e^+ e`` towards the next point of the path, so the posture
+along the path is the one the controller would reach.  The measure is evaluated with the
+generated C.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .compiled import load_compiled
+from .model import load_model
+
+_STEPS = 4000
+
+
+def _rotation_log(R):
+    angle = np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0))
+    w = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    return w * (0.5 if angle < 1e-9 else angle / (2.0 * np.sin(angle)))
+
+
+def _pose(f, q):
+    p, R = f["tip"](q)
+    return np.array(p).ravel(), np.array(R)
+
+
+def _task_error(model, f, q, p_goal, R_goal):
+    p, R = _pose(f, q)
+    R_b = np.array(f["base"](q)[1])
+    twist_error = np.concatenate([R_b.T @ (p_goal - p), R_b.T @ _rotation_log(R_goal @ R.T)])
+    return twist_error[list(model.task_rows)]
+
+
+def scan_path(model_ref, samples=11):
+    """Follow the tip path and sample ``det A`` along it.
+
+    Parameters
+    ----------
+    model_ref : str
+        Model name (its library must be built).
+    samples : int
+        Number of evenly spaced points of the path parameter ``s`` in [0, 1] to report.
+
+    Returns
+    -------
+    list of dict
+        One row per sample: ``s``, ``tip`` (world position, m), ``q_arm`` (rad or m), ``detA``.
+    """
+    model = load_model(model_ref)
+    f = load_compiled(model.name)
+    q = model.q_rest.copy()
+    p0, R0 = _pose(f, q)
+    direction = model.path_direction * model.path_length
+    record = set(np.round(np.linspace(0, _STEPS, samples)).astype(int))
+    rows = []
+    ds = 1.0 / _STEPS
+    for step in range(_STEPS + 1):
+        if step in record:
+            rows.append({"s": step * ds, "tip": _pose(f, q)[0], "q_arm": q[model.k:].copy(),
+                         "detA": float(f["detA"](q))})
+        if step == _STEPS:
+            break
+        error = _task_error(model, f, q, p0 + (step + 1) * ds * direction, R0)
+        q[model.k:] += np.linalg.pinv(np.array(f["Je"](q))) @ error
+    return rows
+
+
+def format_table(rows):
+    """A Markdown table of :func:`scan_path`'s rows."""
+    lines = ["| s | tip x (m) | tip y (m) | tip z (m) | det A | sign |", "|---|---|---|---|---|---|"]
+    for r in rows:
+        x, y, z = r["tip"]
+        d = r["detA"]
+        lines.append(f"| {r['s']:.2f} | {x:+.4f} | {y:+.4f} | {z:+.4f} | {d:+.4e} | {'+' if d > 0 else '-'} |")
+    return "\n".join(lines)

@@ -1,0 +1,115 @@
+"""Derive the symbolic terms of the reaction problem of a model from Pinocchio's algorithms.
+
+Conventions (they are also written into every manifest):
+
+* ``q_all = [q_b; q_m]`` and ``v_all = [v_b; qdot]``: the ``k`` flexible coordinates, then the
+  ``n`` actuated ones; ``tau`` holds the ``n`` actuated torques.
+* ``M`` is the full joint-space inertia, ``H_b = M[:k, :k]``, ``H_bm = M[:k, k:]`` and
+  ``H_m = M[k:, k:]`` (eq. 1); ``b = rnea(q, v, 0)`` with the model's gravity and no springs.
+* ``J_e`` maps ``qdot`` to the end-effector twist relative to the ``je_frame`` and expressed in
+  it, rows ``[v; w]`` restricted to the model's task components.
+* ``Jedot_qdot = (d/dt J_e) qdot`` and ``Hbmdot_qdot = (d/dt H_bm) qdot``, the time derivatives
+  taken along ``v_all`` (exact, by CasADi's forward-mode AD).
+* ``A = [J_e; H_bm]`` (eq. 6); ``detA`` is ``det A`` when ``m + k == n`` and ``det(A A^T)``
+  otherwise (eq. 8).
+* ``L_bm = H_bm qdot`` is the manipulator momentum conjugate to the flexible coordinates (eq. 4);
+  its time derivative is the load force ``F_bm = H_bm qddot + Hdot_bm qdot`` (eq. 3).
+* ``fd`` is the forward dynamics of eq. 1: Pinocchio's ABA with the generalised force
+  ``[-K_b (q_b - q_b_rest) - D_b v_b; tau - D_m qdot]``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from .linalg import gram_det, signed_det
+
+
+@dataclass(frozen=True)
+class Term:
+    """One symbolic term: a named CasADi function of the model's state."""
+
+    name: str
+    inputs: tuple
+    outputs: tuple
+    doc: str
+
+
+def _blockdiag_rotation(R):
+    Z = ca.SX.zeros(3, 3)
+    return ca.vertcat(ca.horzcat(R, Z), ca.horzcat(Z, R))
+
+
+def derive(model, pin_functions):
+    """Derive every term of the reaction problem for ``model``.
+
+    Parameters
+    ----------
+    model : RobotModel
+        A validated model.
+    pin_functions : dict of str to casadi.Function
+        The bridge's functions (:func:`codegen.bridge.pinocchio_functions`).
+
+    Returns
+    -------
+    dict of str to casadi.Function
+        Keyed by the term name (``mass``, ``Hbm``, ``detA``, ...); each function is named
+        ``<model>_<term>`` and has named inputs and dense outputs.
+    """
+    k, n = model.k, model.n
+    q = ca.SX.sym("q_all", model.nv)
+    v = ca.SX.sym("v_all", model.nv)
+    tau = ca.SX.sym("tau", n)
+    qdot = v[k:]
+
+    M = pin_functions["crba"](q)
+    H_bm = M[:k, k:]
+    tip_p, tip_R, tip_J, _, _ = pin_functions[f"frame_{model.ee_frame}"](q, v)
+    base_p, base_R = pin_functions[f"frame_{model.je_frame}"](q, v)[:2]
+    J_rel = ca.mtimes(_blockdiag_rotation(base_R.T), tip_J[:, k:])
+    J_e = J_rel[list(model.task_rows), :]
+    A = ca.vertcat(J_e, H_bm)
+    detA = signed_det(A) if A.size1() == A.size2() else gram_det(A)
+
+    q_b, v_b = q[:k], v[:k]
+    spring = -np.diag(model.base_stiffness) @ (q_b - model.q_rest[:k]) - np.diag(model.base_damping) @ v_b
+    generalised_force = ca.vertcat(spring, tau - np.diag(model.arm_damping) @ qdot)
+
+    terms = [
+        Term("mass", (("q_all", q),), (("M", M),), "full joint-space inertia (crba)"),
+        Term("Hb", (("q_all", q),), (("H_b", M[:k, :k]),), "base block of M"),
+        Term("Hbm", (("q_all", q),), (("H_bm", H_bm),), "coupling inertia"),
+        Term("Hm", (("q_all", q),), (("H_m", M[k:, k:]),), "manipulator block of M"),
+        Term("bias", (("q_all", q), ("v_all", v)),
+             (("b", pin_functions["rnea"](q, v, ca.SX.zeros(model.nv))),), "rnea(q, v, 0)"),
+        Term("Je", (("q_all", q),), (("J_e", J_e),), "end-effector Jacobian, base frame"),
+        Term("Jedot_qdot", (("q_all", q), ("v_all", v)),
+             (("Jedot_qdot", ca.jtimes(ca.mtimes(J_e, qdot), q, v)),), "(d/dt J_e) qdot"),
+        Term("Hbmdot_qdot", (("q_all", q), ("v_all", v)),
+             (("Hbmdot_qdot", ca.jtimes(ca.mtimes(H_bm, qdot), q, v)),), "(d/dt H_bm) qdot"),
+        Term("A", (("q_all", q),), (("A", A),), "dual task matrix [J_e; H_bm]"),
+        Term("detA", (("q_all", q),), (("detA", detA),), "dynamic-singularity measure"),
+        Term("Jcom", (("q_all", q),), (("Jcom", pin_functions["com"](q, v)[2]),),
+             "whole-system centre-of-mass Jacobian, world frame"),
+        Term("Lbm", (("q_all", q), ("v_all", v)), (("L_bm", ca.mtimes(H_bm, qdot)),),
+             "manipulator momentum H_bm qdot"),
+        Term("fd", (("q_all", q), ("v_all", v), ("tau", tau)),
+             (("vdot_all", pin_functions["aba"](q, v, generalised_force)),),
+             "forward dynamics with base springs, dampers and D_m"),
+        Term("tip", (("q_all", q),), (("p_tip", tip_p), ("R_tip", tip_R)),
+             "end-effector position and rotation, world frame"),
+        Term("base", (("q_all", q),), (("p_base", base_p), ("R_base", base_R)),
+             "position and rotation of the je_frame, world frame"),
+    ]
+    return {t.name: _function(model.name, t) for t in terms}
+
+
+def _function(prefix, term):
+    in_names, in_syms = zip(*term.inputs)
+    out_names, out_exprs = zip(*term.outputs)
+    return ca.Function(
+        f"{prefix}_{term.name}", list(in_syms), [ca.densify(e) for e in out_exprs],
+        list(in_names), list(out_names), {"cse": True})

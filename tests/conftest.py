@@ -1,0 +1,112 @@
+"""Shared fixtures: models, their symbolic and compiled functions, random states, assertions."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from codegen.bridge import pinocchio_functions
+from codegen.compiled import load_compiled
+from codegen.model import load_model
+from codegen.symbolic import derive
+
+SHIPPED_MODELS = ["planar3"]
+N_STATES = 128
+
+
+def assert_rel(actual, expected, tol, what=""):
+    """Norm-wise relative error below ``tol``; on failure print both values."""
+    a, e = np.atleast_1d(np.asarray(actual, float)), np.atleast_1d(np.asarray(expected, float))
+    assert a.shape == e.shape, f"{what}: shape {a.shape} != expected {e.shape}"
+    scale = np.linalg.norm(e)
+    err = np.linalg.norm(a - e) / scale if scale > 0 else np.linalg.norm(a)
+    assert err <= tol, f"{what}: relative error {err:.3e} > {tol:.1e}\nactual:\n{a}\nexpected:\n{e}"
+
+
+def random_states(model, count=N_STATES, seed=0):
+    """``count`` random (q_all, v_all, tau): small base deflections, arm anywhere."""
+    rng = np.random.default_rng(seed)
+    k, n = model.k, model.n
+    states = []
+    for _ in range(count):
+        q = model.q_rest.copy()
+        q[:k] += rng.uniform(-0.05, 0.05, k)
+        q[k:] = rng.uniform(-np.pi, np.pi, n)
+        v = rng.normal(0.0, 1.0, model.nv)
+        tau = rng.normal(0.0, 1.0, n)
+        states.append((q, v, tau))
+    return states
+
+
+@pytest.fixture(scope="session", params=SHIPPED_MODELS)
+def model(request):
+    return load_model(request.param)
+
+
+@pytest.fixture(scope="session")
+def symbolic(model):
+    return derive(model, pinocchio_functions(model))
+
+
+@pytest.fixture(scope="session")
+def compiled(model):
+    return load_compiled(model.name)
+
+
+class NumericReference:
+    """The same quantities computed with numeric Pinocchio, independently of the generator."""
+
+    def __init__(self, model):
+        self.model = model
+        self.pm = model.pin_model
+        self.data = self.pm.createData()
+        self.ee = self.pm.getFrameId(model.ee_frame)
+        self.base = self.pm.getFrameId(model.je_frame)
+
+    def mass(self, q):
+        M = pin.crba(self.pm, self.data, q)
+        return np.triu(M) + np.triu(M, 1).T
+
+    def bias(self, q, v):
+        return pin.rnea(self.pm, self.data, q, v, np.zeros(self.pm.nv))
+
+    def generalised_force(self, q, v, tau):
+        m = self.model
+        k = m.k
+        spring = -m.base_stiffness * (q[:k] - m.q_rest[:k]) - m.base_damping * v[:k]
+        return np.concatenate([spring, tau - m.arm_damping * v[k:]])
+
+    def fd(self, q, v, tau):
+        return pin.aba(self.pm, self.data, q, v, self.generalised_force(q, v, tau))
+
+    def Je(self, q):
+        pin.framesForwardKinematics(self.pm, self.data, q)
+        J = pin.computeFrameJacobian(self.pm, self.data, q, self.ee, pin.LOCAL_WORLD_ALIGNED)
+        R = self.data.oMf[self.base].rotation
+        J_rel = np.vstack([R.T @ J[:3, self.model.k:], R.T @ J[3:, self.model.k:]])
+        return J_rel[list(self.model.task_rows), :]
+
+    def Hbm(self, q):
+        return self.mass(q)[: self.model.k, self.model.k:]
+
+    def A(self, q):
+        return np.vstack([self.Je(q), self.Hbm(q)])
+
+    def Jcom(self, q):
+        return pin.jacobianCenterOfMass(self.pm, self.data, q)
+
+    def tip(self, q):
+        pin.framesForwardKinematics(self.pm, self.data, q)
+        return self.data.oMf[self.ee].translation.copy(), self.data.oMf[self.ee].rotation.copy()
+
+    def tip_relative(self, q):
+        """Tip position relative to the je_frame, in its axes (for finite differences of J_e)."""
+        pin.framesForwardKinematics(self.pm, self.data, q)
+        b, e = self.data.oMf[self.base], self.data.oMf[self.ee]
+        return b.rotation.T @ (e.translation - b.translation)
+
+
+@pytest.fixture(scope="session")
+def numeric(model):
+    return NumericReference(model)

@@ -1,0 +1,81 @@
+"""Generated C against the CasADi functions it came from; the manifest; reproducibility."""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+
+from codegen.compiled import load_manifest
+from codegen.generate import generate
+from codegen.paths import REPO_ROOT, generated_dir
+
+from conftest import assert_rel, random_states
+
+REQUIRED_KEYS = {"library", "urdf", "model_file", "flexible_joints", "actuated_joints",
+                 "end_effector_frame", "je_frame", "input_hash", "casadi", "pinocchio", "functions"}
+REQUIRED_FUNCTIONS = {"mass", "bias", "Hbm", "Je", "detA", "fd", "A", "Jedot_qdot", "Hbmdot_qdot",
+                      "Jcom", "Lbm", "Hb", "Hm", "tip"}
+
+
+def _inputs(f, q, v, tau):
+    by_name = {"q_all": q, "v_all": v, "tau": tau}
+    return [by_name[f.name_in(i)] for i in range(f.n_in())]
+
+
+def test_compiled_c_matches_casadi(model, symbolic, compiled):
+    assert set(compiled) == set(symbolic)
+    for q, v, tau in random_states(model, 100):
+        for term, f in symbolic.items():
+            args = _inputs(f, q, v, tau)
+            expected, actual = f.call(args), compiled[term].call(args)
+            for i, (a, e) in enumerate(zip(actual, expected)):
+                assert_rel(np.array(a), np.array(e), 1e-14, f"{term} output {i}")
+
+
+def test_manifest_describes_the_functions(model, symbolic):
+    manifest = load_manifest(model.name)
+    assert REQUIRED_KEYS <= set(manifest)
+    names = {f["name"] for f in manifest["functions"]}
+    assert {f"{model.name}_{t}" for t in REQUIRED_FUNCTIONS} <= names
+    assert manifest["flexible_joints"] == list(model.flexible_joints)
+    assert manifest["actuated_joints"] == list(model.actuated_joints)
+    assert manifest["library"] == f"build/{model.name}/lib{model.name}.so"
+    assert (REPO_ROOT / manifest["library"]).is_file()
+    for entry in manifest["functions"]:
+        f = symbolic[entry["name"][len(model.name) + 1:]]
+        assert [i["shape"] for i in entry["inputs"]] == [[f.size1_in(i), f.size2_in(i)] for i in range(f.n_in())]
+        assert [o["shape"] for o in entry["outputs"]] == [[f.size1_out(i), f.size2_out(i)] for i in range(f.n_out())]
+
+
+def test_outputs_are_dense(symbolic):
+    for f in symbolic.values():
+        for i in range(f.n_out()):
+            assert f.sparsity_out(i).is_dense(), f"{f.name()} output {i} is sparse"
+
+
+def test_regeneration_is_byte_identical_to_the_committed_files(model, tmp_path):
+    committed = generated_dir(model.name)
+    fresh = generate(model.name, destination=tmp_path / model.name)
+    names = sorted(p.name for p in committed.iterdir())
+    assert names == sorted(p.name for p in fresh.iterdir())
+    for name in names:
+        assert (fresh / name).read_bytes() == (committed / name).read_bytes(), \
+            f"generated/{model.name}/{name} differs from a fresh generation: run `make generate` and commit"
+
+
+def test_generated_files_have_no_timestamp_or_absolute_path(model):
+    stamp = re.compile(rb"(19|20)\d\d-\d\d-\d\d[ T]\d\d:\d\d")
+    for path in generated_dir(model.name).iterdir():
+        data = path.read_bytes()
+        assert str(REPO_ROOT).encode() not in data, f"{path.name} holds an absolute path"
+        assert not stamp.search(data), f"{path.name} holds a timestamp"
+
+
+def test_dimension_macros_match_the_model(model):
+    text = (generated_dir(model.name) / f"{model.name}_model.h").read_text()
+    up = model.name.upper()
+    for macro, value in ((f"{up}_NV", model.nv), (f"{up}_NB", model.k), (f"{up}_NA", model.n),
+                         (f"{up}_NT", model.m)):
+        assert re.search(rf"#define {macro} {value}\b", text), macro

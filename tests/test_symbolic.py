@@ -1,0 +1,143 @@
+"""Symbolic terms (Pinocchio on casadi::SX through the bridge) against numeric Pinocchio."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from conftest import assert_rel, random_states
+
+RTOL = 1e-12
+
+
+def _eval(f, *args):
+    out = f(*args)
+    return [np.array(o) for o in out] if isinstance(out, tuple) else np.array(out)
+
+
+def test_mass_matrix_matches_crba(model, symbolic, numeric):
+    for q, _, _ in random_states(model):
+        assert_rel(_eval(symbolic["mass"], q), numeric.mass(q), RTOL, "M")
+
+
+def test_mass_blocks_partition_the_mass_matrix(model, symbolic, numeric):
+    k = model.k
+    for q, _, _ in random_states(model, 16):
+        M = numeric.mass(q)
+        assert_rel(_eval(symbolic["Hb"], q), M[:k, :k], RTOL, "H_b")
+        assert_rel(_eval(symbolic["Hbm"], q), M[:k, k:], RTOL, "H_bm")
+        assert_rel(_eval(symbolic["Hm"], q), M[k:, k:], RTOL, "H_m")
+
+
+def test_mass_matrix_is_symmetric_positive_definite(model, symbolic):
+    for q, _, _ in random_states(model):
+        M = _eval(symbolic["mass"], q)
+        np.testing.assert_array_equal(M, M.T)
+        assert np.linalg.eigvalsh(M).min() > 0.0
+
+
+def test_bias_matches_rnea_at_zero_acceleration(model, symbolic, numeric):
+    for q, v, _ in random_states(model):
+        b = _eval(symbolic["bias"], q, v).ravel()
+        assert_rel(b, numeric.bias(q, v), RTOL, "b")
+        assert_rel(b, pin.nonLinearEffects(model.pin_model, numeric.data, q, v), RTOL, "b vs nle")
+
+
+def test_forward_dynamics_matches_aba(model, symbolic, numeric):
+    for q, v, tau in random_states(model):
+        assert_rel(_eval(symbolic["fd"], q, v, tau).ravel(), numeric.fd(q, v, tau), RTOL, "fd")
+
+
+def test_forward_dynamics_satisfies_the_equation_of_motion(model, symbolic, numeric):
+    # M vdot + b + [K_b dx + D_b v_b; D_m qdot] = [0; tau]   (eq. 1)
+    for q, v, tau in random_states(model):
+        vdot = _eval(symbolic["fd"], q, v, tau).ravel()
+        lhs = numeric.mass(q) @ vdot + numeric.bias(q, v) - numeric.generalised_force(q, v, 0 * tau)
+        rhs = np.concatenate([np.zeros(model.k), tau])
+        assert np.abs(lhs - rhs).max() <= 1e-10 * max(1.0, np.abs(rhs).max())
+
+
+def test_end_effector_jacobian_matches_frame_jacobian(model, symbolic, numeric):
+    for q, _, _ in random_states(model):
+        assert_rel(_eval(symbolic["Je"], q), numeric.Je(q), RTOL, "J_e")
+
+
+def test_end_effector_jacobian_matches_finite_differences(model, symbolic, numeric):
+    linear = [i for i, r in enumerate(model.task_rows) if r < 3]
+    rows = [model.task_rows[i] for i in linear]
+    h = 1e-6
+    for q, _, _ in random_states(model, 16):
+        fd = np.zeros((len(rows), model.n))
+        for j in range(model.n):
+            dq = np.zeros(model.nv)
+            dq[model.k + j] = h
+            fd[:, j] = (numeric.tip_relative(q + dq) - numeric.tip_relative(q - dq))[rows] / (2 * h)
+        assert_rel(_eval(symbolic["Je"], q)[linear, :], fd, 1e-8, "J_e vs finite differences")
+
+
+def test_centre_of_mass_jacobian_matches(model, symbolic, numeric):
+    for q, _, _ in random_states(model):
+        assert_rel(_eval(symbolic["Jcom"], q), numeric.Jcom(q), RTOL, "Jcom")
+
+
+def test_tip_pose_matches_frame_placement(model, symbolic, numeric):
+    for q, _, _ in random_states(model):
+        p, R = _eval(symbolic["tip"], q)
+        p_ref, R_ref = numeric.tip(q)
+        assert_rel(p.ravel(), p_ref, RTOL, "tip position")
+        assert_rel(R, R_ref, RTOL, "tip rotation")
+
+
+def test_dual_task_matrix_and_its_determinant(model, symbolic, numeric):
+    for q, _, _ in random_states(model):
+        A = numeric.A(q)
+        assert_rel(_eval(symbolic["A"], q), A, RTOL, "A")
+        expected = np.linalg.det(A) if A.shape[0] == A.shape[1] else np.linalg.det(A @ A.T)
+        assert_rel(float(symbolic["detA"](q)), expected, 1e-9, "det A")
+
+
+def _trajectory(model, seed=3):
+    """An analytic smooth trajectory q(t) = q0 + a sin(w t + phi) and its derivatives."""
+    rng = np.random.default_rng(seed)
+    q0 = random_states(model, 1, seed)[0][0]
+    a = rng.uniform(0.1, 0.5, model.nv) * np.where(np.array(model.joint_kinds) == "prismatic", 0.05, 1)
+    w, phi = rng.uniform(0.5, 3.0, model.nv), rng.uniform(0, 2 * np.pi, model.nv)
+
+    def at(t):
+        return (q0 + a * np.sin(w * t + phi), a * w * np.cos(w * t + phi), -a * w**2 * np.sin(w * t + phi))
+    return at
+
+
+def test_time_derivative_terms_match_finite_differences(model, symbolic):
+    at, h, k = _trajectory(model), 1e-5, model.k
+    for t in np.linspace(0.0, 2.0, 12):
+        q, v, _ = at(t)
+        (qp, _, _), (qm, _, _) = at(t + h), at(t - h)
+        Je_dot = (_eval(symbolic["Je"], qp) - _eval(symbolic["Je"], qm)) / (2 * h)
+        Hbm_dot = (_eval(symbolic["Hbm"], qp) - _eval(symbolic["Hbm"], qm)) / (2 * h)
+        assert_rel(_eval(symbolic["Jedot_qdot"], q, v).ravel(), Je_dot @ v[k:], 1e-7, "Jdot_e qdot")
+        assert_rel(_eval(symbolic["Hbmdot_qdot"], q, v).ravel(), Hbm_dot @ v[k:], 1e-7, "Hdot_bm qdot")
+
+
+def test_momentum_derivative_equals_load_force(model, symbolic):
+    # d/dt L_bm = F_bm = H_bm qddot + Hdot_bm qdot   (eqs. 3, 4)
+    at, h, k = _trajectory(model, seed=5), 1e-5, model.k
+    for t in np.linspace(0.0, 2.0, 12):
+        q, v, a = at(t)
+        dL = (_eval(symbolic["Lbm"], *at(t + h)[:2]) - _eval(symbolic["Lbm"], *at(t - h)[:2])) / (2 * h)
+        load = _eval(symbolic["Hbm"], q) @ a[k:] + _eval(symbolic["Hbmdot_qdot"], q, v).ravel()
+        assert_rel(dL.ravel(), load, 1e-7, "dL_bm/dt vs F_bm")
+
+
+def test_momentum_is_the_centre_of_mass_momentum_for_a_translating_base(model, symbolic, numeric):
+    # For prismatic base joints at the root, (M v)_i = m_t a_i . vcom, so
+    # L_bm = m_t Jcom[:, :k]^T vcom - H_b v_b: the manipulator's share of the momentum (eq. 4).
+    if any(kind != "prismatic" for kind in model.joint_kinds[: model.k]):
+        pytest.skip(f"{model.name} has a revolute base joint")
+    mass = pin.computeTotalMass(model.pin_model)
+    for q, v, _ in random_states(model):
+        pin.centerOfMass(model.pin_model, numeric.data, q, v)
+        vcom = numeric.data.vcom[0]
+        expected = mass * numeric.Jcom(q)[:, : model.k].T @ vcom - numeric.mass(q)[: model.k, : model.k] @ v[: model.k]
+        assert_rel(_eval(symbolic["Lbm"], q, v).ravel(), expected, 1e-11, "L_bm vs m_t vcom")
