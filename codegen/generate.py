@@ -182,7 +182,7 @@ def generate(model_ref, destination=None):
     functions = derive(model, pinocchio_functions(model))
     destination = Path(destination) if destination else generated_dir(model.name)
     destination.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=destination.parent, prefix=f".{model.name}.") as tmp:
+    with tempfile.TemporaryDirectory(dir=destination.parent, prefix=f".tmp-{model.name}-") as tmp:
         staging = Path(tmp) / "out"
         staging.mkdir()
         write_generated(model, functions, staging)

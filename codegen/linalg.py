@@ -9,41 +9,53 @@ from __future__ import annotations
 import casadi as ca
 
 
-def givens_triangularize(A):
-    """Reduce a square matrix to upper-triangular form with Givens rotations.
+def _givens_qr(A):
+    """Givens QR of a tall SX matrix (rows >= cols): upper-triangular ``R`` and the rotations.
 
-    Every rotation has determinant +1, so ``det(A) == prod(diag(R))`` with its sign.  Where the
-    two entries of a rotation are both zero the rotation is the identity (no division by zero).
-
-    Parameters
-    ----------
-    A : casadi.SX (n x n)
-        The matrix.
-
-    Returns
-    -------
-    list of list of casadi.SX
-        The upper-triangular ``R`` (n x n), row-major.
+    Returns ``R`` as a row-major list (cols x cols) and the rotations ``(i, c, s)`` in the order
+    applied; each acts on rows ``i-1`` and ``i`` as ``[c s; -s c]`` (determinant +1).  Where the
+    two entries are both zero the rotation is the identity: no division by zero.
     """
-    n = A.size1()
-    if A.size2() != n:
-        raise ValueError(f"givens_triangularize needs a square matrix, got {A.size1()} x {A.size2()}")
-    R = [[A[i, j] for j in range(n)] for i in range(n)]
-    for j in range(n):
-        for i in range(n - 1, j, -1):
+    rows, cols = A.size1(), A.size2()
+    if rows < cols:
+        raise ValueError(f"Givens QR needs rows >= cols, got {rows} x {cols}")
+    R = [[A[i, j] for j in range(cols)] for i in range(rows)]
+    rotations = []
+    for j in range(cols):
+        for i in range(rows - 1, j, -1):
             a, b = R[i - 1][j], R[i][j]
             r = ca.sqrt(a * a + b * b)
             nonzero = r > 0
             r_safe = ca.if_else(nonzero, r, 1)
             c = ca.if_else(nonzero, a / r_safe, 1)
             s = b / r_safe
-            for col in range(j + 1, n):
+            for col in range(j + 1, cols):
                 x, y = R[i - 1][col], R[i][col]
                 R[i - 1][col] = c * x + s * y
                 R[i][col] = c * y - s * x
             R[i - 1][j] = r
             R[i][j] = ca.SX(0)
-    return R
+            rotations.append((i, c, s))
+    return [row[:cols] for row in R[:cols]], rotations
+
+
+def givens_triangularize(A):
+    """Reduce a square matrix to upper-triangular form with Givens rotations.
+
+    Every rotation has determinant +1, so ``det(A) == prod(diag(R))`` with its sign.
+
+    Parameters
+    ----------
+    A : casadi.SX (n x n)
+
+    Returns
+    -------
+    list of list of casadi.SX
+        The upper-triangular ``R`` (n x n), row-major.
+    """
+    if A.size2() != A.size1():
+        raise ValueError(f"givens_triangularize needs a square matrix, got {A.size1()} x {A.size2()}")
+    return _givens_qr(A)[0]
 
 
 def signed_det(A):
@@ -75,3 +87,75 @@ def signed_det(A):
 def gram_det(A):
     """``det(A A^T)`` for a wide matrix (the singularity measure when ``m + k < n``, eq. 8)."""
     return signed_det(ca.mtimes(A, A.T))
+
+
+class MinNormSolver:
+    """Minimum-norm solutions ``x = J^+ b`` of a full-row-rank ``J`` (m x n, m <= n), in SX.
+
+    ``J^T = Q R`` is factored once with Givens rotations; each solve is then
+    ``x = Q R^{-T} b`` (a forward substitution and the rotations applied in reverse): no normal
+    equations, so the conditioning is that of ``J``, not its square.  At a rank loss the
+    substitution divides by zero and the result is not finite: callers guard it.
+
+    Parameters
+    ----------
+    J : casadi.SX (m x n)
+    """
+
+    def __init__(self, J):
+        m, n = J.size1(), J.size2()
+        if m > n:
+            raise ValueError(f"MinNormSolver needs m <= n, got a {m} x {n} matrix")
+        self.m, self.n = m, n
+        self.R, self.rotations = _givens_qr(J.T)
+
+    def solve(self, b):
+        """``J^+ b`` for a column ``b`` (m) or a matrix of columns (m x p)."""
+        cols = [b[:, j] for j in range(b.size2())]
+        return ca.horzcat(*[self._solve_column(c) for c in cols])
+
+    def _solve_column(self, b):
+        y = [None] * self.m
+        for i in range(self.m):  # R^T y = b, R^T lower triangular
+            acc = b[i]
+            for j in range(i):
+                acc = acc - self.R[j][i] * y[j]
+            y[i] = acc / self.R[i][i]
+        z = y + [ca.SX(0)] * (self.n - self.m)
+        for (i, c, s) in reversed(self.rotations):  # z <- G^T z, last rotation first
+            x0, x1 = z[i - 1], z[i]
+            z[i - 1], z[i] = c * x0 - s * x1, s * x0 + c * x1
+        return ca.vertcat(*z)
+
+
+def solve_square(A, b):
+    """``A^{-1} b`` for a square SX matrix by Givens QR and back substitution."""
+    n = A.size1()
+    R, rotations = _givens_qr(A)
+    z = [b[i] for i in range(n)]
+    for (i, c, s) in rotations:  # z <- G z, in the order the rotations were applied
+        x0, x1 = z[i - 1], z[i]
+        z[i - 1], z[i] = c * x0 + s * x1, c * x1 - s * x0
+    x = [None] * n
+    for i in reversed(range(n)):
+        acc = z[i]
+        for j in range(i + 1, n):
+            acc = acc - R[i][j] * x[j]
+        x[i] = acc / R[i][i]
+    return ca.vertcat(*x)
+
+
+def cofactor_null_vector(J):
+    """Null vector of a ``(n-1) x n`` matrix from its signed maximal minors.
+
+    With ``nvec_j = (-1)^(m+j) det(J without column j)`` (``m = n - 1``), the Laplace expansion
+    along the last row gives ``det([J; h]) = h . nvec`` for any row ``h``; ``J nvec = 0``.
+    """
+    m, n = J.size1(), J.size2()
+    if n != m + 1:
+        raise ValueError(f"cofactor_null_vector needs an (n-1) x n matrix, got {m} x {n}")
+    entries = []
+    for j in range(n):
+        minor = ca.horzcat(*[J[:, c] for c in range(n) if c != j])
+        entries.append((-1) ** (m + j) * signed_det(minor))
+    return ca.vertcat(*entries)
