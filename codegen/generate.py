@@ -18,14 +18,17 @@ import pinocchio as pin
 
 from . import __version__
 from .bridge import pinocchio_functions
+from .control import __doc__ as CONTROL_CONVENTIONS
+from .control import derive_control, input_layout, output_layout
 from .model import load_model
 from .paths import BRIDGE_SOURCE, REPO_ROOT, generated_dir, library_path, relative
 from .symbolic import __doc__ as CONVENTIONS
 from .symbolic import derive
 
 #: The sources whose content decides what is generated (part of the input hash).
-GENERATOR_SOURCES = ("codegen/generate.py", "codegen/symbolic.py", "codegen/linalg.py",
-                     "codegen/model.py", "codegen/bridge.py", relative(BRIDGE_SOURCE))
+GENERATOR_SOURCES = ("codegen/generate.py", "codegen/symbolic.py", "codegen/control.py",
+                     "codegen/linalg.py", "codegen/model.py", "codegen/bridge.py",
+                     relative(BRIDGE_SOURCE))
 _CODEGEN_OPTIONS = {"with_header": True}
 
 
@@ -110,7 +113,18 @@ def manifest(model, functions, digest):
             "torque_limit": model.torque_limit.tolist(),
             "q_rest": model.q_rest.tolist(),
         },
+        "control": {
+            "zeta": model.control.zeta,
+            "base_acceleration": model.control.base_acceleration,
+            "nullspace": model.control.nullspace,
+            "mc_task": list(model.control.mc_task),
+            "mc_momentum": model.control.mc_momentum if model.control.mc_momentum == "coupling"
+            else list(model.control.mc_momentum),
+            "inputs": [{"name": n, "size": s} for n, s in input_layout(model)],
+            "outputs": [{"name": n, "size": s} for n, s in output_layout(model)],
+        },
         "conventions": " ".join(CONVENTIONS.split()),
+        "control_conventions": " ".join(CONTROL_CONVENTIONS.split()),
         "functions": [_function_entry(f) for f in functions.values()],
     }
 
@@ -179,7 +193,8 @@ def generate(model_ref, destination=None):
         The output folder.
     """
     model = load_model(model_ref)
-    functions = derive(model, pinocchio_functions(model))
+    pin_functions = pinocchio_functions(model)
+    functions = {**derive(model, pin_functions), **derive_control(model, pin_functions)}
     destination = Path(destination) if destination else generated_dir(model.name)
     destination.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=destination.parent, prefix=f".tmp-{model.name}-") as tmp:

@@ -17,14 +17,19 @@ from .paths import model_dir
 TWIST_COMPONENTS = ("x", "y", "z", "wx", "wy", "wz")
 
 _SCHEMA = {
-    "": {"name", "urdf", "gravity", "angle_unit", "base", "arm", "end_effector", "posture", "path"},
+    "": {"name", "urdf", "gravity", "angle_unit", "base", "arm", "end_effector", "posture", "path",
+         "control"},
     "base": {"frame", "joints", "stiffness", "damping"},
     "arm": {"joints", "damping", "torque_limit"},
     "end_effector": {"frame", "task"},
     "posture": {"base", "arm"},
     "path": {"direction", "length"},
+    "control": {"zeta", "base_acceleration", "nullspace", "mc_task", "mc_momentum"},
 }
-_OPTIONAL = {"": {"angle_unit"}}
+_OPTIONAL = {"": {"angle_unit", "control"},
+             "control": {"zeta", "base_acceleration", "nullspace", "mc_task", "mc_momentum"}}
+_CHOICES = {"zeta": ("eq21", "eq37"), "base_acceleration": ("model", "delayed", "neglect"),
+            "nullspace": ("pinv", "beta_n")}
 _ANGLE_UNITS = {"deg": math.pi / 180.0, "rad": 1.0}
 _ONE_DOF_JOINTS = {
     "JointModelRX": "revolute", "JointModelRY": "revolute", "JointModelRZ": "revolute",
@@ -32,6 +37,40 @@ _ONE_DOF_JOINTS = {
     "JointModelPX": "prismatic", "JointModelPY": "prismatic", "JointModelPZ": "prismatic",
     "JointModelPrismaticUnaligned": "prismatic",
 }
+
+
+@dataclass(frozen=True)
+class ControlOptions:
+    """Generation-time choices of the control laws (``[control]``, all optional).
+
+    Attributes
+    ----------
+    zeta : str
+        'eq21' (default, matches the closed loop of eqs. 22-24) or 'eq37' (adds
+        ``H_bm J_e^+ Jdot_e qdot`` inside zeta, the paper's JEMRMS form).
+    base_acceleration : str
+        ``Vdot_b`` in eqs. 14 and 17: 'model' (default: solved from the equation of motion with
+        ``qddot = qddot_r``), 'delayed' (the ``vdot_b_meas`` input, e.g. last step's value) or
+        'neglect' (zero, the paper's ``Vdot_M ~= 0`` for JEMRMS).
+    nullspace : str
+        'pinv' (default: ``P_Je (H_bm P_Je)^+ (...)``, eq. 21) or 'beta_n' (eq. 26, ``beta n``
+        with ``beta = 1/det A``; needs ``n - m = 1`` and ``k = 1``).
+    mc_task : tuple of str
+        End-effector rows still tracked during momentum conservation (planar: ``y``).
+    mc_momentum : str or tuple of str
+        'coupling' (``L_bm = H_bm qdot``, k rows) or rows of the manipulator's linear momentum
+        relative to the ``je_frame``, in its axes (JEMRMS: ``("y", "z")``, eq. 38).
+    """
+
+    zeta: str = "eq21"
+    base_acceleration: str = "model"
+    nullspace: str = "pinv"
+    mc_task: tuple = ()
+    mc_momentum: object = "coupling"
+
+    def momentum_rows(self, k):
+        """Number of momentum rows held during momentum conservation."""
+        return k if self.mc_momentum == "coupling" else len(self.mc_momentum)
 
 
 @dataclass(frozen=True)
@@ -91,6 +130,7 @@ class RobotModel:
     q_rest: np.ndarray
     path_direction: np.ndarray
     path_length: float
+    control: ControlOptions = ControlOptions()
 
     @property
     def k(self):
@@ -160,6 +200,8 @@ def load_model(path):
     _check_keys(doc, "")
     for section in ("base", "arm", "end_effector", "posture", "path"):
         _check_keys(_table(doc, section), section)
+    if "control" in doc:
+        _check_keys(_table(doc, "control"), "control")
 
     urdf = model_file.parent / _string(doc, "", "urdf")
     gravity = _vector(doc, "", "gravity", 3)
@@ -203,6 +245,7 @@ def load_model(path):
         q_rest=q_rest,
         path_direction=direction / np.linalg.norm(direction),
         path_length=_positive_scalar(doc["path"], "path", "length"),
+        control=_control(doc.get("control", {}), task, k, n),
     )
 
 
@@ -383,3 +426,31 @@ def _task(ee, k, n):
             f"the dual task has m + k = {len(task)} + {k} rows but only n = {n} actuated joints; "
             "the method needs m + k <= n")
     return tuple(task)
+
+
+def _choice(table, key):
+    value = table.get(key, ControlOptions.__dataclass_fields__[key].default)
+    if value not in _CHOICES[key]:
+        raise ModelFileError(f"[control].{key} must be one of {list(_CHOICES[key])}, got {value!r}")
+    return value
+
+
+def _control(table, task, k, n):
+    options = {key: _choice(table, key) for key in _CHOICES}
+    mc_task = table.get("mc_task", list(task))
+    if not isinstance(mc_task, list) or not set(mc_task) <= set(task) or len(set(mc_task)) != len(mc_task):
+        raise ModelFileError(f"[control].mc_task must list distinct rows of the task {list(task)}, got {mc_task!r}")
+    momentum = table.get("mc_momentum", "coupling")
+    if momentum != "coupling":
+        if not isinstance(momentum, list) or not momentum or not set(momentum) <= {"x", "y", "z"} \
+                or len(set(momentum)) != len(momentum):
+            raise ModelFileError(
+                f"[control].mc_momentum must be 'coupling' or distinct rows of ['x', 'y', 'z'], got {momentum!r}")
+        momentum = tuple(momentum)
+    result = ControlOptions(mc_task=tuple(c for c in task if c in mc_task), mc_momentum=momentum, **options)
+    rows = len(result.mc_task) + result.momentum_rows(k)
+    if rows > n:
+        raise DimensionError(f"momentum conservation stacks {rows} rows on n = {n} actuated joints")
+    if result.nullspace == "beta_n" and (n - len(task) != 1 or k != 1):
+        raise ModelFileError("[control].nullspace = 'beta_n' needs n - m = 1 and k = 1 (eq. 26)")
+    return result

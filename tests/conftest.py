@@ -8,6 +8,7 @@ import pytest
 
 from codegen.bridge import pinocchio_functions
 from codegen.compiled import load_compiled
+from codegen.control import derive_control, input_layout
 from codegen.model import load_model
 from codegen.symbolic import derive
 
@@ -46,7 +47,31 @@ def model(request):
 
 @pytest.fixture(scope="session")
 def symbolic(model):
-    return derive(model, pinocchio_functions(model))
+    """Every generated function of the model, as CasADi SX functions (before code generation)."""
+    pin_functions = pinocchio_functions(model)
+    return {**derive(model, pin_functions), **derive_control(model, pin_functions)}
+
+
+def random_control_inputs(model, count=N_STATES, seed=1):
+    """Random inputs of the control laws: a state, a reference near the tip, momentum, gains."""
+    rng = np.random.default_rng(seed)
+    ref_model = NumericReference(model)
+    out = []
+    for q, v, _ in random_states(model, count, seed):
+        p, R = ref_model.tip(q)
+        axis = rng.normal(size=3)
+        angle = rng.uniform(0.0, 0.2)
+        R_d = pin.exp3(axis / np.linalg.norm(axis) * angle) @ R
+        ref = np.concatenate([p + rng.normal(0, 0.01, 3), R_d.ravel(order="F"),
+                              rng.normal(0, 0.1, 6), rng.normal(0, 0.5, 6)])
+        sizes = dict(input_layout(model))
+        mom_hold = rng.normal(0, 0.1, sizes["mom_hold"])
+        gains = np.concatenate([rng.uniform(1e2, 2e4, 6), rng.uniform(10, 200, 6),
+                                rng.uniform(0, 20, model.k), rng.uniform(10, 200, sizes["mom_hold"])])
+        vdot_b_meas = rng.normal(0, 0.1, model.k)
+        out.append({"q_all": q, "v_all": v, "ref": ref, "mom_hold": mom_hold, "gains": gains,
+                    "vdot_b_meas": vdot_b_meas})
+    return out
 
 
 @pytest.fixture(scope="session")

@@ -11,24 +11,21 @@ from codegen.compiled import load_manifest
 from codegen.generate import generate
 from codegen.paths import REPO_ROOT, generated_dir
 
-from conftest import assert_rel, random_states
+from conftest import assert_rel, random_control_inputs
 
 REQUIRED_KEYS = {"library", "urdf", "model_file", "flexible_joints", "actuated_joints",
                  "end_effector_frame", "je_frame", "input_hash", "casadi", "pinocchio", "functions"}
 REQUIRED_FUNCTIONS = {"mass", "bias", "Hbm", "Je", "detA", "fd", "A", "Jedot_qdot", "Hbmdot_qdot",
-                      "Jcom", "Lbm", "Hb", "Hm", "tip"}
-
-
-def _inputs(f, q, v, tau):
-    by_name = {"q_all": q, "v_all": v, "tau": tau}
-    return [by_name[f.name_in(i)] for i in range(f.n_in())]
+                      "Jcom", "Lbm", "Hb", "Hm", "tip", "ctrl_vs", "ctrl_vs_off", "ctrl_mc"}
 
 
 def test_compiled_c_matches_casadi(model, symbolic, compiled):
     assert set(compiled) == set(symbolic)
-    for q, v, tau in random_states(model, 100):
+    rng = np.random.default_rng(7)
+    for inputs in random_control_inputs(model, 100):
+        inputs["tau"] = rng.normal(0.0, 1.0, model.n)
         for term, f in symbolic.items():
-            args = _inputs(f, q, v, tau)
+            args = [inputs[f.name_in(i)] for i in range(f.n_in())]
             expected, actual = f.call(args), compiled[term].call(args)
             for i, (a, e) in enumerate(zip(actual, expected)):
                 assert_rel(np.array(a), np.array(e), 1e-14, f"{term} output {i}")

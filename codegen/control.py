@@ -1,0 +1,208 @@
+"""The control laws of the paper, derived symbolically per model and per mode.
+
+Every law has the same inputs and outputs, so the runtime calls any mode the same way:
+
+inputs
+    ``q_all`` (nv), ``v_all`` (nv);
+    ``ref`` (24): the desired tip pose and motion, world frame: ``p_d`` (3), ``R_d`` (9,
+    column-major), ``V_d`` (6, ``[v; w]``), ``Vdot_d`` (6);
+    ``mom_hold`` (k_mom): the momentum sampled at ``t_in`` (read by ``ctrl_mc`` only);
+    ``gains`` (12 + k + k_mom): ``K_p`` (6), ``K_d`` (6) over the twist components (rows outside
+    the task are ignored), ``K_vs`` (k), ``K_mc`` (k_mom), all diagonal;
+    ``vdot_b_meas`` (k): a measured base acceleration (read when ``base_acceleration = delayed``).
+outputs
+    ``tau`` (n, eq. 17), ``qddot_r`` (n), ``vdot_b`` (k, the ``Vdot_b`` the law used),
+    ``detA`` (1), ``momentum`` (k_mom, the momentum ``ctrl_mc`` holds, for sample-and-hold).
+
+The laws (section 2 of the SPEC; eq. N are the paper's):
+
+* resolved acceleration, eq. 15: ``Vdot_r = Vdot_d + K_d (V_d - V_e) + K_p e`` in the world
+  frame, ``e = [p_d - p; e_R]`` with the orientation error
+  ``e_R = vee(skew(R_d R^T))`` (``sin(angle) axis``, exact to first order, smooth at zero);
+  then rotated into the ``je_frame`` and restricted to the task rows;
+* the tip equation, eq. 14: ``J_e qddot = rhs`` with ``rhs = Vdot_r - (drift + J_eb Vdot_b)``:
+  Pinocchio's classical acceleration drift of the tip at ``a = 0`` and the base columns of the
+  tip Jacobian; for a translating base this is exactly ``Vdot_r - Jdot_e qdot - Vdot_b``;
+* VS (eqs. 12, 14, 19, 21): ``qddot_r = J_e^+ rhs + P_Je zeta``,
+  ``zeta = (H_bm P_Je)^+ (F_r - Hdot_bm qdot [+ H_bm J_e^+ Jdot_e qdot, eq. 37])``,
+  ``F_r = K_vs v_b``; computed as ``P H^T (H P H^T)^{-1} w`` (equal to ``P (H P)^+ w`` for a
+  full-rank ``H P``), or as ``beta n w`` with ``beta = 1/det A`` (eq. 26);
+* VS off: the null-space term removed (``beta = 0``, eq. 26);
+* MC (eqs. 13, 16, 28-32, 38): ``qddot_r = A_mc^+ ([rhs_mc; F_r - Hdot_mom qdot])`` with the
+  kept tip rows and the momentum rows, ``F_r = K_mc (mom_hold - L_mom)``, no null-space term;
+* computed torque, eq. 17: ``tau = H_m qddot_r + c_m + D_m qdot + H_bm^T Vdot_b`` with ``c_m``
+  from RNEA.  With ``base_acceleration = model``, ``Vdot_b`` solves the base row of eq. 1 with
+  ``qddot = qddot_r`` (``qddot_r`` is affine in ``Vdot_b``), so with a perfect model the plant
+  gives ``qddot = qddot_r`` exactly.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from .linalg import MinNormSolver, cofactor_null_vector, signed_det, solve_square
+
+MODES = ("vs", "vs_off", "mc")
+REF_SIZE = 24
+_AXES = ("x", "y", "z")
+
+
+def _blockdiag(R):
+    Z = ca.SX.zeros(3, 3)
+    return ca.vertcat(ca.horzcat(R, Z), ca.horzcat(Z, R))
+
+
+def _vee_skew(R):
+    """``vee((R - R^T) / 2)``: ``sin(angle) axis`` of a rotation matrix."""
+    return 0.5 * ca.vertcat(R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1])
+
+
+def input_layout(model):
+    """Names and sizes of the control laws' inputs, in order."""
+    k, k_mom = model.k, model.control.momentum_rows(model.k)
+    return (("q_all", model.nv), ("v_all", model.nv), ("ref", REF_SIZE), ("mom_hold", k_mom),
+            ("gains", 12 + k + k_mom), ("vdot_b_meas", k))
+
+
+def output_layout(model):
+    """Names and sizes of the control laws' outputs, in order."""
+    return (("tau", model.n), ("qddot_r", model.n), ("vdot_b", model.k), ("detA", 1),
+            ("momentum", model.control.momentum_rows(model.k)))
+
+
+class _Quantities:
+    """The model quantities every mode needs, as SX expressions of the inputs."""
+
+    def __init__(self, model, pf, syms):
+        k, n = model.k, model.n
+        self.model = model
+        q, v = syms["q_all"], syms["v_all"]
+        self.q, self.v, self.qdot, self.v_b = q, v, v[k:], v[:k]
+        M = pf["crba"](q)
+        b = pf["rnea"](q, v, ca.SX.zeros(model.nv))
+        self.H_b, self.H_bm, self.H_m = M[:k, :k], M[:k, k:], M[k:, k:]
+        self.c_b, self.c_m = b[:k], b[k:]
+        p, R, J_w, _, drift = pf[f"frame_{model.ee_frame}"](q, v)
+        R_b = pf[f"frame_{model.je_frame}"](q, v)[1]
+        to_base = _blockdiag(R_b.T)
+        rows = list(model.task_rows)
+        self.J_e = ca.mtimes(to_base, J_w[:, k:])[rows, :]
+        self.J_eb = ca.mtimes(to_base, J_w[:, :k])[rows, :]
+        self.drift = ca.mtimes(to_base, drift)[rows]
+        still = ca.vertcat(ca.SX.zeros(k), self.qdot)
+        self.drift_still = ca.mtimes(to_base, pf[f"frame_{model.ee_frame}"](q, still)[4])[rows]
+        self.Jedot_qdot = ca.jtimes(ca.mtimes(self.J_e, self.qdot), q, v)
+        self.Hbmdot_qdot = ca.jtimes(ca.mtimes(self.H_bm, self.qdot), q, v)
+        self.A = ca.vertcat(self.J_e, self.H_bm)
+        self.detA = signed_det(self.A) if self.A.size1() == self.A.size2() \
+            else signed_det(ca.mtimes(self.A, self.A.T))
+        self.J_solver = MinNormSolver(self.J_e)
+        self._reference(syms["ref"], syms["gains"], p, R, J_w, to_base, rows)
+        self._momentum(pf, R_b)
+        self.spring = (np.diag(model.base_damping) @ self.v_b
+                       + np.diag(model.base_stiffness) @ (q[:k] - model.q_rest[:k]))
+
+    def _reference(self, ref, gains, p, R, J_w, to_base, rows):
+        p_d, R_d = ref[0:3], ca.reshape(ref[3:12], 3, 3)
+        V_d, A_d = ref[12:18], ref[18:24]
+        error = ca.vertcat(p_d - p, _vee_skew(ca.mtimes(R_d, R.T)))
+        V_e = ca.mtimes(J_w, self.v)
+        Vdot_r = A_d + gains[6:12] * (V_d - V_e) + gains[0:6] * error
+        self.Vdot_r = ca.mtimes(to_base, Vdot_r)[rows]
+
+    def _momentum(self, pf, R_b):
+        model, k = self.model, self.model.k
+        if model.control.mc_momentum == "coupling":
+            self.H_mom = self.H_bm
+        else:
+            _, Jcom, mass = pf["subtree"](self.q)
+            rows = [_AXES.index(a) for a in model.control.mc_momentum]
+            self.H_mom = (mass * ca.mtimes(R_b.T, Jcom[:, k:]))[rows, :]
+        self.L_mom = ca.mtimes(self.H_mom, self.qdot)
+        self.Hmomdot_qdot = ca.jtimes(self.L_mom, self.q, self.v)
+
+    def task_rhs(self, vdot_b):
+        """Right-hand side of ``J_e qddot = rhs`` (eq. 14) for a base acceleration."""
+        if self.model.control.base_acceleration == "neglect":
+            return self.Vdot_r - self.drift_still
+        return self.Vdot_r - self.drift - ca.mtimes(self.J_eb, vdot_b)
+
+
+def _nullspace_term(Q, w):
+    """``P_Je zeta`` for ``zeta = (H_bm P_Je)^+ w`` (eqs. 19, 21) or ``beta n w`` (eq. 26)."""
+    if Q.model.control.nullspace == "beta_n":
+        nvec = cofactor_null_vector(Q.J_e)
+        return nvec * (w / ca.dot(Q.H_bm.T, nvec))
+    H = Q.H_bm
+    PHt = H.T - Q.J_solver.solve(ca.mtimes(Q.J_e, H.T))
+    return ca.mtimes(PHt, solve_square(ca.mtimes(H, PHt), w))
+
+
+def _qddot_r(Q, mode, syms, vdot_b):
+    """Commanded joint acceleration of one mode, for a given base acceleration."""
+    model, k, gains = Q.model, Q.model.k, syms["gains"]
+    rhs = Q.task_rhs(vdot_b)
+    if mode == "mc":
+        k_mom = model.control.momentum_rows(k)
+        F_r = gains[12 + k:12 + k + k_mom] * (syms["mom_hold"] - Q.L_mom)
+        keep = [model.task.index(c) for c in model.control.mc_task]
+        A_mc = ca.vertcat(Q.J_e[keep, :], Q.H_mom)
+        return MinNormSolver(A_mc).solve(ca.vertcat(rhs[keep], F_r - Q.Hmomdot_qdot))
+    qddot = Q.J_solver.solve(rhs)
+    if mode == "vs":
+        w = gains[12:12 + k] * Q.v_b - Q.Hbmdot_qdot
+        if model.control.zeta == "eq37":
+            w = w + ca.mtimes(Q.H_bm, Q.J_solver.solve(Q.Jedot_qdot))
+        qddot = qddot + _nullspace_term(Q, w)
+    return qddot
+
+
+def _resolve_base_acceleration(Q, qddot_of, syms):
+    """The ``Vdot_b`` the law uses and the resulting ``qddot_r``."""
+    k = Q.model.k
+    option = Q.model.control.base_acceleration
+    if option == "delayed":
+        vdot_b = syms["vdot_b_meas"]
+        return vdot_b, qddot_of(vdot_b)
+    if option == "neglect":
+        vdot_b = ca.SX.zeros(k)
+        return vdot_b, qddot_of(vdot_b)
+    # model-consistent: qddot_r = g0 + G vdot_b is affine; the base row of eq. 1 closes the loop
+    x = ca.SX.sym("vdot_b", k)
+    affine = qddot_of(x)
+    G = ca.jacobian(affine, x)
+    g0 = ca.substitute(affine, x, ca.SX.zeros(k))
+    vdot_b = solve_square(Q.H_b + ca.mtimes(Q.H_bm, G),
+                          -(ca.mtimes(Q.H_bm, g0) + Q.c_b + Q.spring))
+    return vdot_b, g0 + ca.mtimes(G, vdot_b)
+
+
+def derive_control(model, pin_functions):
+    """The three control laws of a model.
+
+    Parameters
+    ----------
+    model : RobotModel
+    pin_functions : dict of str to casadi.Function
+        The bridge's functions.
+
+    Returns
+    -------
+    dict of str to casadi.Function
+        ``ctrl_vs``, ``ctrl_vs_off``, ``ctrl_mc``, each named ``<model>_ctrl_<mode>``.
+    """
+    syms = {name: ca.SX.sym(name, size) for name, size in input_layout(model)}
+    Q = _Quantities(model, pin_functions, syms)
+    laws = {}
+    for mode in MODES:
+        vdot_b, qddot_r = _resolve_base_acceleration(Q, lambda a, m=mode: _qddot_r(Q, m, syms, a), syms)
+        tau = (ca.mtimes(Q.H_m, qddot_r) + Q.c_m + np.diag(model.arm_damping) @ Q.qdot
+               + ca.mtimes(Q.H_bm.T, vdot_b))
+        outputs = {"tau": tau, "qddot_r": qddot_r, "vdot_b": vdot_b, "detA": Q.detA, "momentum": Q.L_mom}
+        names_in = [name for name, _ in input_layout(model)]
+        names_out = [name for name, _ in output_layout(model)]
+        laws[f"ctrl_{mode}"] = ca.Function(
+            f"{model.name}_ctrl_{mode}", [syms[n] for n in names_in],
+            [ca.densify(outputs[n]) for n in names_out], names_in, names_out, {"cse": True})
+    return laws

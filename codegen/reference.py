@@ -1,0 +1,207 @@
+"""A reference implementation of the controller, written from the paper with numpy and Pinocchio.
+
+It shares no code with the symbolic derivation (``codegen/control.py``): matrices come from
+numeric Pinocchio, pseudo-inverses from ``numpy.linalg.pinv`` (SVD), the null-space projector is
+formed explicitly, ``Hdot_bm qdot`` comes from Pinocchio's Coriolis matrix
+(``Mdot = C + C^T``), and the model-consistent base acceleration is found by evaluating the
+affine law at unit base accelerations.  It is the independent side of the back-to-back tests.
+The conventions of its inputs and outputs are those of ``codegen/control.py``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+_AXES = ("x", "y", "z")
+
+
+def _skew(w):
+    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+
+
+def _blockdiag(R):
+    out = np.zeros((6, 6))
+    out[:3, :3] = out[3:, 3:] = R
+    return out
+
+
+def orientation_error(R_d, R):
+    """``vee(skew(R_d R^T))``: the orientation error of resolved-acceleration control."""
+    E = R_d @ R.T
+    return 0.5 * np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
+
+
+class ReferenceController:
+    """The paper's control laws, evaluated numerically.
+
+    Parameters
+    ----------
+    model : RobotModel
+        A validated model.
+    """
+
+    def __init__(self, model):
+        self.model = model
+        self.pm = model.pin_model
+        self.data = self.pm.createData()
+        self.ee = self.pm.getFrameId(model.ee_frame)
+        self.base = self.pm.getFrameId(model.je_frame)
+        self.subtree = self.pm.getJointId(model.subtree_joint)
+        self.rows = list(model.task_rows)
+
+    # -- model quantities -------------------------------------------------------------------
+    def _kinematics(self, q, v):
+        pm, d, k = self.pm, self.data, self.model.k
+        pin.forwardKinematics(pm, d, q, v, np.zeros(pm.nv))
+        pin.computeJointJacobians(pm, d, q)
+        pin.updateFramePlacements(pm, d)
+        J_w = pin.getFrameJacobian(pm, d, self.ee, pin.LOCAL_WORLD_ALIGNED)
+        drift = pin.getFrameClassicalAcceleration(pm, d, self.ee, pin.LOCAL_WORLD_ALIGNED).vector
+        R_b = d.oMf[self.base].rotation.copy()
+        tip = d.oMf[self.ee]
+        return J_w, drift, R_b, tip.translation.copy(), tip.rotation.copy()
+
+    def _drift_still_base(self, q, v):
+        v_still = v.copy()
+        v_still[: self.model.k] = 0.0
+        pin.forwardKinematics(self.pm, self.data, q, v_still, np.zeros(self.pm.nv))
+        return pin.getFrameClassicalAcceleration(self.pm, self.data, self.ee, pin.LOCAL_WORLD_ALIGNED).vector
+
+    def _mass(self, q):
+        M = pin.crba(self.pm, self.data, q)
+        return np.triu(M) + np.triu(M, 1).T
+
+    def _Mdot(self, q, v):
+        C = pin.computeCoriolisMatrix(self.pm, self.data, q, v)
+        return C + C.T
+
+    def _Je_dot_qdot(self, q, v, R_b):
+        """``(d/dt J_e) qdot`` with ``J_e = S blockdiag(R_b^T) J_w,m``."""
+        pm, d, k = self.pm, self.data, self.model.k
+        pin.computeJointJacobiansTimeVariation(pm, d, q, v)
+        pin.updateFramePlacements(pm, d)
+        J_w = pin.getFrameJacobian(pm, d, self.ee, pin.LOCAL_WORLD_ALIGNED)
+        dJ_w = pin.getFrameJacobianTimeVariation(pm, d, self.ee, pin.LOCAL_WORLD_ALIGNED)
+        J_base = pin.getFrameJacobian(pm, d, self.base, pin.LOCAL_WORLD_ALIGNED)
+        omega_b = J_base[3:] @ v
+        dRt = -R_b.T @ _skew(omega_b)
+        qdot = v[k:]
+        return (_blockdiag(dRt) @ J_w[:, k:] @ qdot + _blockdiag(R_b.T) @ dJ_w[:, k:] @ qdot)[self.rows]
+
+    def _momentum_map(self, q):
+        model, k = self.model, self.model.k
+        if model.control.mc_momentum == "coupling":
+            return self._mass(q)[:k, k:]
+        Jsub = pin.jacobianSubtreeCenterOfMass(self.pm, self.data, q, self.subtree)
+        mass = self.data.mass[self.subtree]
+        pin.framesForwardKinematics(self.pm, self.data, q)
+        R_b = self.data.oMf[self.base].rotation
+        rows = [_AXES.index(a) for a in model.control.mc_momentum]
+        return (mass * R_b.T @ Jsub[:, k:])[rows]
+
+    def _momentum_map_dot_qdot(self, q, v):
+        if self.model.control.mc_momentum == "coupling":
+            return self._Mdot(q, v)[: self.model.k, self.model.k:] @ v[self.model.k:]
+        # No Pinocchio algorithm gives the rate of a subtree's momentum map: fourth-order
+        # Richardson central difference along v (truncation h^4 ~ 1e-12, rounding eps/h ~ 1e-13).
+        h, qdot = 1e-3, v[self.model.k:]
+
+        def central(step):
+            return (self._momentum_map(q + step * v) - self._momentum_map(q - step * v)) / (2 * step)
+        return ((4 * central(h / 2) - central(h)) / 3) @ qdot
+
+    # -- the law ----------------------------------------------------------------------------
+    def evaluate(self, mode, q, v, ref, mom_hold, gains, vdot_b_meas):
+        """Evaluate one control law.
+
+        Parameters
+        ----------
+        mode : {'vs', 'vs_off', 'mc'}
+        q, v : ndarray (nv,)
+        ref : ndarray (24,)
+            ``p_d``, ``R_d`` (column-major), ``V_d``, ``Vdot_d``, world frame.
+        mom_hold : ndarray (k_mom,)
+        gains : ndarray (12 + k + k_mom,)
+        vdot_b_meas : ndarray (k,)
+
+        Returns
+        -------
+        dict
+            ``tau``, ``qddot_r``, ``vdot_b``, ``detA``, ``momentum``.
+        """
+        model, k = self.model, self.model.k
+        q, v = np.asarray(q, float), np.asarray(v, float)
+        M = self._mass(q)
+        H_b, H_bm, H_m = M[:k, :k], M[:k, k:], M[k:, k:]
+        b = pin.rnea(self.pm, self.data, q, v, np.zeros(self.pm.nv))
+        J_w, drift, R_b, p, R = self._kinematics(q, v)
+        to_base = _blockdiag(R_b.T)
+        J_e = (to_base @ J_w[:, k:])[self.rows]
+        J_eb = (to_base @ J_w[:, :k])[self.rows]
+        Vdot_r = self._resolved_acceleration(ref, gains, p, R, J_w @ v)
+        Vdot_r = (to_base @ Vdot_r)[self.rows]
+        Hbmdot_qdot = self._Mdot(q, v)[:k, k:] @ v[k:]
+        A = np.vstack([J_e, H_bm])
+        detA = np.linalg.det(A) if A.shape[0] == A.shape[1] else np.linalg.det(A @ A.T)
+        L_mom = self._momentum_map(q) @ v[k:]
+
+        if model.control.base_acceleration == "neglect":
+            drift_still = (to_base @ self._drift_still_base(q, v))[self.rows]
+        context = dict(q=q, v=v, J_e=J_e, H_bm=H_bm, Hbmdot_qdot=Hbmdot_qdot, detA=detA,
+                       gains=gains, mom_hold=np.atleast_1d(mom_hold), L_mom=L_mom, R_b=R_b)
+
+        def qddot_of(vdot_b):
+            if model.control.base_acceleration == "neglect":
+                rhs = Vdot_r - drift_still
+            else:
+                rhs = Vdot_r - (to_base @ drift)[self.rows] - J_eb @ vdot_b
+            return self._qddot(mode, rhs, context)
+
+        if model.control.base_acceleration == "model":
+            g0 = qddot_of(np.zeros(k))
+            G = np.column_stack([qddot_of(e) - g0 for e in np.eye(k)])
+            spring = model.base_damping * v[:k] + model.base_stiffness * (q[:k] - model.q_rest[:k])
+            vdot_b = np.linalg.solve(H_b + H_bm @ G, -(H_bm @ g0 + b[:k] + spring))
+        elif model.control.base_acceleration == "delayed":
+            vdot_b = np.atleast_1d(np.asarray(vdot_b_meas, float))
+        else:
+            vdot_b = np.zeros(k)
+        qddot_r = qddot_of(vdot_b)
+        tau = H_m @ qddot_r + b[k:] + model.arm_damping * v[k:] + H_bm.T @ vdot_b
+        return {"tau": tau, "qddot_r": qddot_r, "vdot_b": vdot_b, "detA": detA, "momentum": L_mom}
+
+    def _resolved_acceleration(self, ref, gains, p, R, V_e):
+        ref = np.asarray(ref, float)
+        p_d, R_d = ref[0:3], ref[3:12].reshape(3, 3, order="F")
+        V_d, A_d = ref[12:18], ref[18:24]
+        error = np.concatenate([p_d - p, orientation_error(R_d, R)])
+        return A_d + gains[6:12] * (V_d - V_e) + gains[0:6] * error
+
+    def _qddot(self, mode, rhs, c):
+        model, k = self.model, self.model.k
+        J_pinv = np.linalg.pinv(c["J_e"])
+        if mode == "mc":
+            k_mom = model.control.momentum_rows(k)
+            keep = [model.task.index(x) for x in model.control.mc_task]
+            H_mom = self._momentum_map(c["q"])
+            F_r = c["gains"][12 + k:12 + k + k_mom] * (c["mom_hold"] - c["L_mom"])
+            A_mc = np.vstack([c["J_e"][keep], H_mom])
+            return np.linalg.pinv(A_mc) @ np.concatenate(
+                [rhs[keep], F_r - self._momentum_map_dot_qdot(c["q"], c["v"])])
+        qddot = J_pinv @ rhs
+        if mode == "vs":
+            w = c["gains"][12:12 + k] * c["v"][:k] - c["Hbmdot_qdot"]
+            if model.control.zeta == "eq37":
+                w = w + c["H_bm"] @ J_pinv @ self._Je_dot_qdot(c["q"], c["v"], c["R_b"])
+            P = np.eye(model.n) - J_pinv @ c["J_e"]
+            if model.control.nullspace == "beta_n":
+                qddot = qddot + self._cofactor_null_vector(c["J_e"]) * (w / c["detA"])
+            else:
+                qddot = qddot + P @ np.linalg.pinv(c["H_bm"] @ P) @ w
+        return qddot
+
+    @staticmethod
+    def _cofactor_null_vector(J):
+        m, n = J.shape
+        return np.array([(-1) ** (m + j) * np.linalg.det(np.delete(J, j, axis=1)) for j in range(n)])

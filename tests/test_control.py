@@ -1,0 +1,94 @@
+"""Generated control laws against the numpy/Pinocchio reference, and their closed-loop identities."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from codegen.control import MODES, output_layout
+from codegen.reference import ReferenceController
+
+from conftest import assert_rel, random_control_inputs
+
+
+def _call(f, inputs):
+    out = f.call([inputs[f.name_in(i)] for i in range(f.n_in())])
+    return {f.name_out(i): np.array(o).ravel() for i, o in enumerate(out)}
+
+
+@pytest.fixture(scope="session")
+def reference(model):
+    return ReferenceController(model)
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_generated_law_matches_the_reference(model, compiled, reference, mode):
+    for inputs in random_control_inputs(model, 100):
+        got = _call(compiled[f"ctrl_{mode}"], inputs)
+        want = reference.evaluate(mode, inputs["q_all"], inputs["v_all"], inputs["ref"],
+                                  inputs["mom_hold"], inputs["gains"], inputs["vdot_b_meas"])
+        for name, _ in output_layout(model):
+            assert_rel(got[name], np.atleast_1d(want[name]), 1e-10, f"ctrl_{mode} {name}")
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_perfect_model_gives_the_commanded_acceleration(model, symbolic, mode):
+    # eq. 17 substituted in eq. 1: qddot = qddot_r, and the base acceleration is the one used.
+    if model.control.base_acceleration != "model":
+        pytest.skip("only the model-consistent base acceleration closes the loop exactly")
+    k = model.k
+    for inputs in random_control_inputs(model, 32):
+        out = _call(symbolic[f"ctrl_{mode}"], inputs)
+        vdot = np.array(symbolic["fd"](inputs["q_all"], inputs["v_all"], out["tau"])).ravel()
+        assert_rel(vdot[k:], out["qddot_r"], 1e-9, "qddot vs qddot_r")
+        assert_rel(vdot[:k], out["vdot_b"], 1e-9, "vdot_b")
+
+
+def _tip_acceleration(model, symbolic, reference, q, v, vdot):
+    """Task-row tip acceleration in the je_frame, from the plant's accelerations."""
+    J_w, drift, R_b, _, _ = reference._kinematics(q, v)
+    a = J_w @ vdot + drift
+    return np.concatenate([R_b.T @ a[:3], R_b.T @ a[3:]])[list(model.task_rows)]
+
+
+@pytest.mark.parametrize("mode", ["vs", "vs_off"])
+def test_tip_acceleration_equals_the_resolved_acceleration(model, symbolic, reference, mode):
+    # Outside the neighbourhood the tip obeys eq. 18: its acceleration is Vdot_r exactly.
+    for inputs in random_control_inputs(model, 32):
+        q, v = inputs["q_all"], inputs["v_all"]
+        out = _call(symbolic[f"ctrl_{mode}"], inputs)
+        vdot = np.array(symbolic["fd"](q, v, out["tau"])).ravel()
+        _, _, R_b, p, R = reference._kinematics(q, v)
+        Vdot_r = reference._resolved_acceleration(inputs["ref"], inputs["gains"], p, R,
+                                                  reference._kinematics(q, v)[0] @ v)
+        Vdot_r = np.concatenate([R_b.T @ Vdot_r[:3], R_b.T @ Vdot_r[3:]])[list(model.task_rows)]
+        assert_rel(_tip_acceleration(model, symbolic, reference, q, v, vdot), Vdot_r, 1e-9, "tip accel")
+
+
+def test_vs_null_space_term_delivers_the_load_force_command(model, symbolic):
+    # eqs. 19, 21: H_bm P_Je qddot_r = K_vs v_b - Hdot_bm qdot, so that (eq. 22)
+    # H_bm qddot + Hdot_bm qdot = H_bm J_e^+ (...) + K_vs v_b.
+    if model.control.zeta == "eq37":
+        pytest.skip("eq. 37 adds H_bm J^+ Jdot qdot to the commanded load force")
+    k = model.k
+    for inputs in random_control_inputs(model, 32):
+        q, v = inputs["q_all"], inputs["v_all"]
+        out = _call(symbolic["ctrl_vs"], inputs)
+        J = np.array(symbolic["Je"](q))
+        P = np.eye(model.n) - np.linalg.pinv(J) @ J
+        H = np.array(symbolic["Hbm"](q))
+        expected = inputs["gains"][12:12 + k] * v[:k] - np.array(symbolic["Hbmdot_qdot"](q, v)).ravel()
+        assert_rel(H @ P @ out["qddot_r"], expected, 1e-8, "H_bm P qddot_r")
+
+
+def test_mc_commands_the_momentum_rate(model, symbolic, reference):
+    # MC (eq. 13): dL/dt = K_mc (L_hold - L) on the held momentum rows.
+    k = model.k
+    k_mom = model.control.momentum_rows(k)
+    for inputs in random_control_inputs(model, 32):
+        q, v = inputs["q_all"], inputs["v_all"]
+        out = _call(symbolic["ctrl_mc"], inputs)
+        H_mom = reference._momentum_map(q)
+        rate = H_mom @ out["qddot_r"] + reference._momentum_map_dot_qdot(q, v)
+        expected = inputs["gains"][12 + k:12 + k + k_mom] * (inputs["mom_hold"] - out["momentum"])
+        assert_rel(rate, expected, 1e-8, "momentum rate")
