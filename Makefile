@@ -18,17 +18,30 @@ CC ?= cc
 # exception (CasADi's functions take arg/res/iw/w/mem whether they use them or not).
 GEN_CFLAGS := -std=c99 -pedantic -Wall -Wextra -Werror -Wno-unused-parameter -O2 -fPIC
 
+# The hand-written runtime: the flight-style bar of STYLE.md, no exception.
+RUNTIME_CFLAGS := -std=c99 -pedantic -Wall -Wextra -Wshadow -Wconversion -Wdouble-promotion \
+	-Wfloat-equal -Wvla -Werror -O2
+RUNTIME_LIB_SRC := ctl.c ctl_params.c genfn.c traj.c plant.c params.c
+RUNTIME_HEADERS := $(wildcard runtime_c/*.h)
+# C unit tests run under the sanitizers (they link the generated code built normally).
+CTEST_CFLAGS := $(filter-out -O2,$(RUNTIME_CFLAGS)) -O1 -g \
+	-fsanitize=address,undefined,float-divide-by-zero -fno-sanitize-recover=all
+CTESTS := test_ctl test_params
+
 GEN_SOURCES := $(wildcard codegen/*.py) codegen/bridge/pin_casadi_bridge.cpp
 SHARED_LIBS := $(foreach m,$(MODELS),build/$(m)/lib$(m).so)
 STATIC_LIBS := $(foreach m,$(MODELS),build/$(m)/lib$(m).a)
+SIL_EXES := $(foreach m,$(MODELS),build/$(m)/fbm_sil)
+CTEST_EXES := $(foreach m,$(MODELS),$(foreach t,$(CTESTS),build/$(m)/tests/$(t)))
 MANIFESTS := $(foreach m,$(MODELS),generated/$(m)/manifest.json)
 
-.PHONY: setup generate runtime test demo clean help path-scan
+.PHONY: setup generate runtime ctests test demo clean help path-scan sim
 
 help:
 	@echo "make setup     venv, Python packages, the Pinocchio-CasADi bridge (once)"
 	@echo "make generate  C and manifest.json for every model into generated/"
-	@echo "make runtime   shared and static libraries of the generated code into build/"
+	@echo "make runtime   libraries of the generated code, the C runtime and fbm_sil into build/"
+	@echo "make sim SCENARIO=<model>/<name>   run one scenario, logs in out/<model>/"
 	@echo "make test      everything above, then the test suite"
 	@echo "make demo      everything above, then the path scans (default target)"
 
@@ -47,7 +60,7 @@ $(BRIDGE): codegen/bridge/pin_casadi_bridge.cpp codegen/bridge.py $(SETUP_STAMP)
 
 generate: $(MANIFESTS)
 
-runtime: $(SHARED_LIBS) $(STATIC_LIBS)
+runtime: $(SHARED_LIBS) $(STATIC_LIBS) $(SIL_EXES)
 
 # Per model: the manifest stands for generated/<model>/ (written last, in one atomic move).
 define model_rules
@@ -64,13 +77,34 @@ build/$(1)/lib$(1).so: build/$(1)/$(1).o
 
 build/$(1)/lib$(1).a: build/$(1)/$(1).o
 	rm -f $$@ && ar rcs $$@ $$<
+
+build/$(1)/runtime/%.o: runtime_c/%.c $(RUNTIME_HEADERS) generated/$(1)/manifest.json
+	@mkdir -p $$(@D)
+	$(CC) $(RUNTIME_CFLAGS) -DFBM_MODEL_HEADER='"$(1)_model.h"' -Igenerated/$(1) -Iruntime_c -c $$< -o $$@
+
+build/$(1)/libfbm_ctl.a: $(foreach s,$(RUNTIME_LIB_SRC),build/$(1)/runtime/$(s:.c=.o))
+	rm -f $$@ && ar rcs $$@ $$^
+
+build/$(1)/fbm_sil: build/$(1)/runtime/sil.o build/$(1)/libfbm_ctl.a build/$(1)/lib$(1).a
+	$(CC) $$^ -o $$@ -lm
+
+build/$(1)/tests/%: runtime_c/tests/%.c $(addprefix runtime_c/,$(RUNTIME_LIB_SRC)) $(RUNTIME_HEADERS) build/$(1)/lib$(1).a
+	@mkdir -p $$(@D)
+	$(CC) $(CTEST_CFLAGS) -DFBM_MODEL_HEADER='"$(1)_model.h"' -Igenerated/$(1) -Iruntime_c \
+		$$< $(addprefix runtime_c/,$(RUNTIME_LIB_SRC)) build/$(1)/lib$(1).a -o $$@ -lm
 endef
 $(foreach m,$(MODELS),$(eval $(call model_rules,$(m))))
 
 path-scan: runtime
 	@for m in $(MODELS); do echo "== det A along the path of $$m"; $(FBM) path-scan $$m; done
 
-test: runtime
+sim: runtime
+	@test -n "$(SCENARIO)" || { echo "usage: make sim SCENARIO=<model>/<name>"; exit 2; }
+	$(FBM) simulate $(SCENARIO)
+
+ctests: $(CTEST_EXES)
+
+test: runtime ctests
 	$(PY) -m pytest
 
 demo: runtime path-scan

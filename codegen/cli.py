@@ -1,4 +1,4 @@
-"""The ``fbm`` command line: build the bridge, generate C, scan a model's path."""
+"""The ``fbm`` command line: build the bridge, generate C, scan a path, simulate scenarios."""
 
 from __future__ import annotations
 
@@ -32,6 +32,19 @@ def _cmd_path_scan(args):
     print(format_table(rows))
 
 
+def _cmd_simulate(args):
+    from .scenario import list_scenarios
+    from .simulate import run_scenario, summary_table
+
+    refs = []
+    for ref in args.scenarios:
+        refs += list_scenarios(ref) if "/" not in ref else [ref]
+    for ref in refs:
+        print(f"== simulate {ref}", flush=True)
+        metrics = run_scenario(ref, progress=not args.quiet)
+        print(summary_table(ref, metrics), flush=True)
+
+
 def build_parser():
     """The argument parser of ``fbm`` (its ``--help`` is the reference of the command line)."""
     parser = argparse.ArgumentParser(
@@ -52,6 +65,11 @@ def build_parser():
     p.add_argument("model", metavar="MODEL")
     p.add_argument("--samples", type=int, default=11, help="rows of the table (default: 11)")
     p.set_defaults(run=_cmd_path_scan)
+    p = sub.add_parser("simulate", help="run scenarios with the C runtime; logs in out/<model>/")
+    p.add_argument("scenarios", nargs="+", metavar="SCENARIO",
+                   help="<model>/<name> (models/<model>/scenarios/<name>.toml), or <model> for all")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(run=_cmd_simulate)
     return parser
 
 

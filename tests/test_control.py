@@ -54,6 +54,8 @@ def _tip_acceleration(model, symbolic, reference, q, v, vdot):
 @pytest.mark.parametrize("mode", ["vs", "vs_off"])
 def test_tip_acceleration_equals_the_resolved_acceleration(model, symbolic, reference, mode):
     # Outside the neighbourhood the tip obeys eq. 18: its acceleration is Vdot_r exactly.
+    if model.control.base_acceleration != "model":
+        pytest.skip("only the model-consistent base acceleration closes the loop exactly")
     for inputs in random_control_inputs(model, 32):
         q, v = inputs["q_all"], inputs["v_all"]
         out = _call(symbolic[f"ctrl_{mode}"], inputs)

@@ -53,9 +53,11 @@ def test_forward_dynamics_satisfies_the_equation_of_motion(model, symbolic, nume
     # M vdot + b + [K_b dx + D_b v_b; D_m qdot] = [0; tau]   (eq. 1)
     for q, v, tau in random_states(model):
         vdot = _eval(symbolic["fd"], q, v, tau).ravel()
-        lhs = numeric.mass(q) @ vdot + numeric.bias(q, v) - numeric.generalised_force(q, v, 0 * tau)
+        M, b, f = numeric.mass(q), numeric.bias(q, v), numeric.generalised_force(q, v, 0 * tau)
+        lhs = M @ vdot + b - f
         rhs = np.concatenate([np.zeros(model.k), tau])
-        assert np.abs(lhs - rhs).max() <= 1e-10 * max(1.0, np.abs(rhs).max())
+        scale = np.abs(M).max() * np.abs(vdot).max() + np.abs(b).max() + np.abs(f).max() + np.abs(tau).max()
+        assert np.abs(lhs - rhs).max() <= 1e-12 * scale
 
 
 def test_end_effector_jacobian_matches_frame_jacobian(model, symbolic, numeric):

@@ -1,0 +1,149 @@
+"""The closed loop in Python: the reference controller, the supervisor, the trajectory and an
+RK4 plant on numeric Pinocchio's ABA, written to the same contract as the C runtime
+(``runtime_c/ctl.c``, ``traj.c``, ``plant.c``, ``sil.c``) for back-to-back tests."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from .reference import ReferenceController
+
+MODES = {"vs": 0, "vs_off": 1, "mc": 2}
+_MODE_NAMES = {v: k for k, v in MODES.items()}
+
+
+class Quintic:
+    """``s(t0 + tau)`` from (s0, v0, a0) to rest at 1 after T; the nominal law when zero."""
+
+    def __init__(self, t0, T, s0=0.0, v0=0.0, a0=0.0):
+        h = 1.0 - s0
+        self.t0, self.T = t0, T
+        self.c = [s0, v0, a0 / 2,
+                  (20 * h - 12 * v0 * T - 3 * a0 * T**2) / (2 * T**3),
+                  (-30 * h + 16 * v0 * T + 3 * a0 * T**2) / (2 * T**4),
+                  (12 * h - 6 * v0 * T - a0 * T**2) / (2 * T**5)]
+
+    def __call__(self, t):
+        tau = max(t - self.t0, 0.0)
+        if tau >= self.T:
+            return 1.0, 0.0, 0.0
+        c = self.c
+        s = sum(c[i] * tau**i for i in range(6))
+        sd = sum(i * c[i] * tau ** (i - 1) for i in range(1, 6))
+        sdd = sum(i * (i - 1) * c[i] * tau ** (i - 2) for i in range(2, 6))
+        return s, sd, sdd
+
+
+class ReferenceLoop:
+    """A scenario run in Python.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        From :func:`codegen.scenario.load_scenario`.
+    """
+
+    def __init__(self, scenario):
+        self.sc, self.model = scenario, scenario.model
+        self.p = scenario.params
+        self.ctrl = ReferenceController(self.model)
+        self.pm = self.model.pin_model
+        self.data = self.pm.createData()
+        k = self.model.k
+        self.gains = np.concatenate([self.p["kp"], self.p["kd"], self.p["kvs"], self.p["kmc"]])
+        self.q = self.model.q_rest.copy()
+        self.q[:k] += self.p["initial_deflection"]
+        self.v = np.zeros(self.model.nv)
+        self.vdot = np.zeros(self.model.nv)
+        p0, self.R0 = self._tip(self.q)
+        self.p0 = p0
+        self.law = Quintic(0.0, self.p["duration"])
+        self.mode = MODES["vs"]
+        self.entered = self.inside = self.armed = False
+        self.t_in = self.t_out = -1.0
+        self.s = self.s_prev = 0.0
+        self.mom_hold = np.zeros(self.model.control.momentum_rows(k))
+
+    def _tip(self, q):
+        pin.framesForwardKinematics(self.pm, self.data, q)
+        f = self.data.oMf[self.pm.getFrameId(self.model.ee_frame)]
+        return f.translation.copy(), f.rotation.copy()
+
+    def _reference(self, t):
+        L, d = self.model.path_length, self.model.path_direction
+        if self.mode == MODES["mc"] and self.p["reparameterize"]:
+            s = float(np.clip(np.dot(self._tip(self.q)[0] - self.p0, d) / L, 0.0, 1.0))
+            sd = sdd = 0.0
+        else:
+            s, sd, sdd = self.law(t)
+        self.s = s
+        return np.concatenate([self.p0 + s * L * d, self.R0.ravel(order="F"), sd * L * d, np.zeros(3),
+                               sdd * L * d, np.zeros(3)])
+
+    def _supervise(self, t, out):
+        p = self.p
+        det = abs(out["detA"])
+        if not self.entered:
+            enter = {"never": False, "base_accel": bool(np.any(np.abs(out["vdot_b"]) >= p["a_max"])),
+                     "det_below": det <= p["d_max"], "time": t >= p["t_in"]}[p["enter"]]
+            if enter:
+                self.entered = self.inside = True
+                self.t_in, self.mode = t, MODES[p["inside_mode"]]
+                self.armed = det <= p["d_max"]
+                self.mom_hold = np.array(out["momentum"], float)
+        elif self.inside:
+            self.armed = self.armed or det <= p["d_max"]
+            leave = {"never": False, "det_above": self.armed and det >= p["d_max"],
+                     "time": t >= p["t_out"]}[p["exit"]]
+            if leave:
+                self.inside, self.t_out = False, t
+                if p["replan"]:
+                    self._replan(t)
+                self.mode = MODES["vs"]
+        self.s_prev = self.s
+
+    def _replan(self, t):
+        p = self.p
+        if p["reparameterize"]:
+            s, sd, sdd = self.s, (self.s - self.s_prev) / p["dt"], 0.0
+        else:
+            s, sd, sdd = self.law(t)
+        remaining = max(p["duration"] - t, (1.0 - s) * p["duration"])
+        if remaining > 0.0 and s < 1.0:
+            self.law = Quintic(t, remaining, s, sd, sdd)
+
+    def _fd(self, q, v, tau):
+        m, k = self.model, self.model.k
+        force = np.concatenate([-m.base_stiffness * (q[:k] - m.q_rest[:k]) - m.base_damping * v[:k],
+                                tau - m.arm_damping * v[k:]])
+        return pin.aba(self.pm, self.data, q, v, force)
+
+    def _rk4(self, tau, dt):
+        q, v = self.q, self.v
+        k1q, k1v = v, self._fd(q, v, tau)
+        k2q, k2v = v + 0.5 * dt * k1v, self._fd(q + 0.5 * dt * k1q, v + 0.5 * dt * k1v, tau)
+        k3q, k3v = v + 0.5 * dt * k2v, self._fd(q + 0.5 * dt * k2q, v + 0.5 * dt * k2v, tau)
+        k4q, k4v = v + dt * k3v, self._fd(q + dt * k3q, v + dt * k3v, tau)
+        self.vdot = k1v
+        self.q = q + dt / 6 * (k1q + 2 * k2q + 2 * k3q + k4q)
+        self.v = v + dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+
+    def run(self, until):
+        """Run from t = 0 to ``until`` (s); return per-step arrays ``t``, ``mode``, ``q``, ``v``, ``tau``."""
+        dt, k = self.p["dt"], self.model.k
+        limit = self.model.torque_limit
+        rows = {"t": [], "mode": [], "q": [], "v": [], "tau": [], "detA": []}
+        for step in range(int(round(until / dt)) + 1):
+            t = step * dt
+            ref = self._reference(t)
+            mode = self.mode
+            out = self.ctrl.evaluate(_MODE_NAMES[mode], self.q, self.v, ref, self.mom_hold,
+                                     self.gains, self.vdot[:k])
+            tau = np.clip(out["tau"], -limit, limit)
+            for key, value in (("t", t), ("mode", mode), ("q", self.q), ("v", self.v), ("tau", tau),
+                               ("detA", out["detA"])):
+                rows[key].append(np.copy(value))
+            self._supervise(t, out)
+            self._rk4(tau, dt)
+        return {key: np.array(value) for key, value in rows.items()}

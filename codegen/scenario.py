@@ -1,0 +1,227 @@
+"""Scenarios as files: ``models/<model>/scenarios/<name>.toml``, validated and rendered into the
+parameter file of the C runtime (the format documented in ``runtime_c/params.h``)."""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .errors import ModelFileError, ParameterError
+from .model import TWIST_COMPONENTS, load_model
+from .paths import model_dir
+
+INSIDE_MODES = ("vs", "vs_off", "mc")
+ENTER_TRIGGERS = ("never", "base_accel", "det_below", "time")
+EXIT_TRIGGERS = ("never", "det_above", "time")
+
+_SCHEMA = {
+    "": {"description", "motion", "gains", "neighbourhood", "limits", "initial"},
+    "motion": {"duration", "rest", "dt"},
+    "gains": {"kp", "kd", "kvs", "kmc"},
+    "neighbourhood": {"inside", "enter", "exit", "a_max", "d_max", "t_in", "t_out",
+                      "reparameterize", "replan"},
+    "limits": {"max_deflection", "max_rate", "max_hold_steps", "plant_max_deflection",
+               "plant_max_rate"},
+    "initial": {"deflection"},
+}
+
+
+class ScenarioError(ModelFileError):
+    """A scenario file is missing, malformed, or has an entry out of range."""
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario: the model it runs on and every runtime parameter."""
+
+    model: object
+    name: str
+    path: Path
+    description: str
+    params: dict
+
+    @property
+    def ref(self):
+        """``<model>/<name>``."""
+        return f"{self.model.name}/{self.name}"
+
+
+def scenario_path(ref):
+    """The file of scenario ``<model>/<name>``."""
+    model, sep, name = str(ref).partition("/")
+    if not sep or not model or not name:
+        raise ScenarioError(f"a scenario is named <model>/<name>, got {ref!r}")
+    return model_dir(model) / "scenarios" / f"{name}.toml"
+
+
+def list_scenarios(model_name):
+    """Names ``<model>/<name>`` of the scenarios shipped with a model, sorted."""
+    folder = model_dir(model_name) / "scenarios"
+    return sorted(f"{model_name}/{p.stem}" for p in folder.glob("*.toml"))
+
+
+def _number(table, section, key, low=-math.inf, high=math.inf, strict_low=False):
+    value = table[key]
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ScenarioError(f"[{section}].{key} must be a finite number, got {value!r}")
+    if value < low or value > high or (strict_low and value == low):
+        bound = f"{'>' if strict_low else '>='} {low}" + (f" and <= {high}" if high < math.inf else "")
+        raise ParameterError(f"[{section}].{key} must be {bound}, got {value!r}")
+    return float(value)
+
+
+def _list(table, section, key, length):
+    value = table[key]
+    if not isinstance(value, list) or not all(
+            isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in value):
+        raise ScenarioError(f"[{section}].{key} must be a list of finite numbers, got {value!r}")
+    if len(value) != length:
+        raise ScenarioError(f"[{section}].{key} has {len(value)} entries, expected {length}")
+    return np.array(value, dtype=float)
+
+
+def _integer(table, section, key, low, high):
+    value = table[key]
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ScenarioError(f"[{section}].{key} must be an integer, got {value!r}")
+    if not low <= value <= high:
+        raise ParameterError(f"[{section}].{key} must be in [{low}, {high}], got {value}")
+    return value
+
+
+def _choice(table, section, key, choices):
+    value = table[key]
+    if value not in choices:
+        raise ScenarioError(f"[{section}].{key} must be one of {list(choices)}, got {value!r}")
+    return value
+
+
+def _flag(table, section, key):
+    value = table[key]
+    if not isinstance(value, bool):
+        raise ScenarioError(f"[{section}].{key} must be true or false, got {value!r}")
+    return int(value)
+
+
+def _check_keys(table, section):
+    allowed = _SCHEMA[section]
+    where = f"[{section}]" if section else "the top level"
+    unknown = sorted(set(table) - allowed)
+    if unknown:
+        raise ScenarioError(f"unknown key {unknown[0]!r} in {where}; expected {sorted(allowed)}")
+    missing = sorted(allowed - set(table))
+    if missing:
+        raise ScenarioError(f"missing key {missing[0]!r} in {where}")
+
+
+def _task_gains(model, values):
+    """Gains given over the task rows, spread over the six twist components."""
+    full = np.zeros(6)
+    for row, value in zip(model.task_rows, values):
+        full[row] = value
+    return full
+
+
+def load_scenario(ref):
+    """Read and validate scenario ``<model>/<name>``.
+
+    Parameters
+    ----------
+    ref : str
+        ``<model>/<name>``, for ``models/<model>/scenarios/<name>.toml``.
+
+    Returns
+    -------
+    Scenario
+
+    Raises
+    ------
+    ScenarioError, ParameterError
+        The file is missing or malformed, or an entry is missing, unknown or out of range.
+    """
+    path = scenario_path(ref)
+    if not path.is_file():
+        raise ScenarioError(f"scenario file not found: {path}")
+    try:
+        doc = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as e:
+        raise ScenarioError(f"{path}: malformed TOML: {e}") from e
+    _check_keys(doc, "")
+    for section in _SCHEMA:
+        if section:
+            if not isinstance(doc[section], dict):
+                raise ScenarioError(f"[{section}] must be a table")
+            _check_keys(doc[section], section)
+    model = load_model(str(ref).partition("/")[0])
+    k, k_mom = model.k, model.control.momentum_rows(model.k)
+    mo, ga, nb, li = doc["motion"], doc["gains"], doc["neighbourhood"], doc["limits"]
+    params = {
+        "model": model.name,
+        "dt": _number(mo, "motion", "dt", 0.0, 0.1, strict_low=True),
+        "duration": _number(mo, "motion", "duration", 0.0, 1e4, strict_low=True),
+        "rest": _number(mo, "motion", "rest", 0.0, 1e4),
+        "kp": _task_gains(model, _nonneg(_list(ga, "gains", "kp", model.m), "kp")),
+        "kd": _task_gains(model, _nonneg(_list(ga, "gains", "kd", model.m), "kd")),
+        "kvs": _nonneg(_list(ga, "gains", "kvs", k), "kvs"),
+        "kmc": _nonneg(_list(ga, "gains", "kmc", k_mom), "kmc"),
+        "inside_mode": _choice(nb, "neighbourhood", "inside", INSIDE_MODES),
+        "enter": _choice(nb, "neighbourhood", "enter", ENTER_TRIGGERS),
+        "exit": _choice(nb, "neighbourhood", "exit", EXIT_TRIGGERS),
+        "a_max": _number(nb, "neighbourhood", "a_max", 0.0, strict_low=True),
+        "d_max": _number(nb, "neighbourhood", "d_max", 0.0, strict_low=True),
+        "t_in": _number(nb, "neighbourhood", "t_in", 0.0),
+        "t_out": _number(nb, "neighbourhood", "t_out", 0.0),
+        "reparameterize": _flag(nb, "neighbourhood", "reparameterize"),
+        "replan": _flag(nb, "neighbourhood", "replan"),
+        "max_deflection": _number(li, "limits", "max_deflection", 0.0, strict_low=True),
+        "max_rate": _number(li, "limits", "max_rate", 0.0, strict_low=True),
+        "max_hold_steps": _integer(li, "limits", "max_hold_steps", 0, 1_000_000),
+        "plant_max_deflection": _number(li, "limits", "plant_max_deflection", 0.0, strict_low=True),
+        "plant_max_rate": _number(li, "limits", "plant_max_rate", 0.0, strict_low=True),
+        "initial_deflection": _list(doc["initial"], "initial", "deflection", k),
+    }
+    _check_consistency(model, params)
+    description = doc["description"]
+    if not isinstance(description, str):
+        raise ScenarioError("description must be a string")
+    return Scenario(model=model, name=path.stem, path=path, description=description, params=params)
+
+
+def _nonneg(values, key):
+    if (values < 0).any():
+        raise ParameterError(f"[gains].{key} must be >= 0, got {values.tolist()}")
+    return values
+
+
+def _check_consistency(model, p):
+    if p["t_out"] <= p["t_in"]:
+        raise ParameterError(f"[neighbourhood] needs t_in < t_out, got {p['t_in']} and {p['t_out']}")
+    if p["reparameterize"] and p["inside_mode"] != "mc":
+        raise ParameterError("[neighbourhood].reparameterize needs inside = 'mc'")
+    if p["reparameterize"]:
+        # The re-parameterised reference has no velocity along the tracked rows (runtime_c/ctl.c):
+        # the rows MC keeps must be orthogonal to the path.
+        axes = [TWIST_COMPONENTS.index(c) for c in model.control.mc_task if c in ("x", "y", "z")]
+        if any(abs(model.path_direction[a]) > 1e-12 for a in axes):
+            raise ParameterError("reparameterize needs the rows MC tracks to be orthogonal to the path")
+    if (np.abs(p["initial_deflection"]) >= p["plant_max_deflection"]).any():
+        raise ParameterError("[initial].deflection must be smaller than [limits].plant_max_deflection")
+
+
+def _format(value):
+    if isinstance(value, np.ndarray):
+        return " ".join(repr(float(x)) for x in value)
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
+
+
+def render_params(scenario):
+    """The runtime's parameter file for a scenario (text, keys in ``runtime_c/params.h`` order)."""
+    lines = [f"# {scenario.ref}: rendered from {scenario.path.name} by codegen.scenario; do not edit"]
+    lines += [f"{key} = {_format(value)}" for key, value in scenario.params.items()]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,420 @@
+/* The reaction controller and its supervisor: see ctl.h. */
+#include <math.h>
+#include <stddef.h>
+
+#include "ctl.h"
+#include "genfn.h"
+#include "traj.h"
+
+enum { LAW_N_IN = 6, LAW_N_OUT = 5 };
+
+static const genfn_t LAWS[3] = {GENFN(ctrl_vs), GENFN(ctrl_vs_off), GENFN(ctrl_mc)};
+static const genfn_t TIP = GENFN(tip);
+static const double Q_REST[FBM_NV] = FBM_Q_REST;
+static const double TORQUE_LIMIT[FBM_NA] = FBM_TORQUE_LIMIT;
+static const double PATH_DIRECTION[3] = FBM_PATH_DIRECTION;
+
+/* Outputs of one law evaluation. */
+typedef struct {
+    double tau[FBM_NA];
+    double qddot_r[FBM_NA];
+    double vdot_b[FBM_NB];
+    double det_a;
+    double momentum[FBM_NMOM];
+} law_out_t;
+
+/* Everything the controller keeps between steps (one instance, static). */
+typedef struct {
+    int initialised;
+    ctl_params_t params;
+    traj_t traj;
+    double gains[FBM_NGAIN];
+    int mode;
+    int entered, inside, armed;
+    double t_in, t_out, last_t, s_prev;
+    double mom_hold[FBM_NMOM];
+    double tau_good[FBM_NA];
+    int hold_count;
+    law_out_t last;          /* the last law outputs, reported while faults hold the torque */
+    double ref[FBM_NREF];
+    double s;
+    ctl_health_t health;
+    genfn_work_mem_t work;
+} ctl_state_t;
+
+static ctl_state_t g_ctl;
+
+static int all_finite(const double *x, int n)
+{
+    int i;
+    for (i = 0; i < n; ++i) {
+        if (!isfinite(x[i])) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+static void pack_gains(const ctl_params_t *p, double gains[FBM_NGAIN])
+{
+    int i;
+    for (i = 0; i < 6; ++i) {
+        gains[i] = p->kp[i];
+        gains[6 + i] = p->kd[i];
+    }
+    for (i = 0; i < FBM_NB; ++i) {
+        gains[12 + i] = p->kvs[i];
+    }
+    for (i = 0; i < FBM_NMOM; ++i) {
+        gains[12 + FBM_NB + i] = p->kmc[i];
+    }
+}
+
+static int tip_pose(const double q[FBM_NV], double p[3], double R[9])
+{
+    const double *in[1];
+    double *out[2];
+    in[0] = q;
+    out[0] = p;
+    out[1] = R;
+    return genfn_call(&TIP, &g_ctl.work, in, 1, out, 2);
+}
+
+ctl_status_t ctl_init(const ctl_params_t *params, const double q0[FBM_NV])
+{
+    double p0[3], R0[9];
+    int i;
+    if (params == NULL || q0 == NULL) {
+        return CTL_ERR_NULL;
+    }
+    if (g_ctl.initialised) {
+        return CTL_ERR_ALREADY_INITIALISED;
+    }
+    if (ctl_params_check(params, NULL) != CTL_OK || !all_finite(q0, FBM_NV)) {
+        return CTL_ERR_PARAMS;
+    }
+    for (i = 0; i < 3; ++i) {
+        genfn_status_t st = genfn_check(&LAWS[i]);
+        if (st != GENFN_OK) {
+            return st == GENFN_ERR_WORK ? CTL_ERR_WORK : CTL_ERR_SPARSITY;
+        }
+    }
+    if (genfn_check(&TIP) != GENFN_OK) {
+        return CTL_ERR_WORK;
+    }
+    if (tip_pose(q0, p0, R0) != 0 || !all_finite(p0, 3) || !all_finite(R0, 9)) {
+        return CTL_ERR_PARAMS;
+    }
+    g_ctl.params = *params;
+    pack_gains(params, g_ctl.gains);
+    traj_init(&g_ctl.traj, p0, R0, PATH_DIRECTION, FBM_PATH_LENGTH, params->duration);
+    g_ctl.mode = CTL_MODE_VS;
+    g_ctl.entered = g_ctl.inside = g_ctl.armed = 0;
+    g_ctl.t_in = g_ctl.t_out = -1.0;
+    g_ctl.last_t = -INFINITY;
+    g_ctl.s_prev = 0.0;
+    g_ctl.s = 0.0;
+    g_ctl.hold_count = 0;
+    for (i = 0; i < FBM_NA; ++i) {
+        g_ctl.tau_good[i] = 0.0;
+    }
+    for (i = 0; i < FBM_NMOM; ++i) {
+        g_ctl.mom_hold[i] = 0.0;
+    }
+    traj_reference(&g_ctl.traj, 0.0, 0.0, 0.0, g_ctl.ref);
+    g_ctl.last.det_a = NAN;
+    g_ctl.health.flags = 0u;
+    g_ctl.health.steps = g_ctl.health.input_faults = g_ctl.health.output_faults = 0ul;
+    g_ctl.health.saturations = g_ctl.health.mode_switches = 0ul;
+    g_ctl.initialised = 1;
+    return CTL_OK;
+}
+
+ctl_status_t ctl_terminate(void)
+{
+    if (!g_ctl.initialised) {
+        return CTL_ERR_NOT_INITIALISED;
+    }
+    g_ctl.initialised = 0;
+    return CTL_OK;
+}
+
+static int inputs_valid(double t, const double q[FBM_NV], const double v[FBM_NV],
+                        const double vdot_b_meas[FBM_NB])
+{
+    int i;
+    if (!isfinite(t) || t < g_ctl.last_t || !all_finite(q, FBM_NV) || !all_finite(v, FBM_NV)) {
+        return 0;
+    }
+    if (vdot_b_meas != NULL && !all_finite(vdot_b_meas, FBM_NB)) {
+        return 0;
+    }
+    for (i = 0; i < FBM_NB; ++i) {
+        if (fabs(q[i] - Q_REST[i]) > g_ctl.params.max_deflection) {
+            return 0;
+        }
+    }
+    for (i = 0; i < FBM_NV; ++i) {
+        if (fabs(v[i]) > g_ctl.params.max_rate) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+/* The reference of this step: the time law, or the tip's projection during a re-parameterised
+ * MC (eq. 31). The projection has sdot = sddot = 0: exact for the task rows orthogonal to the
+ * path, which are the only ones MC tracks when it re-parameterises. */
+static int compute_reference(double t, const double q[FBM_NV])
+{
+    double s, sdot = 0.0, sddot = 0.0;
+    if (g_ctl.mode == CTL_MODE_MC && g_ctl.params.reparameterize) {
+        double p[3], R[9];
+        if (tip_pose(q, p, R) != 0 || !all_finite(p, 3)) {
+            return 0;
+        }
+        s = traj_project(&g_ctl.traj, p);
+    } else {
+        traj_time_law(&g_ctl.traj, t, &s, &sdot, &sddot);
+    }
+    g_ctl.s = s;
+    traj_reference(&g_ctl.traj, s, sdot, sddot, g_ctl.ref);
+    return 1;
+}
+
+static int evaluate_law(const double q[FBM_NV], const double v[FBM_NV],
+                        const double vdot_b_meas[FBM_NB], law_out_t *out)
+{
+    static const double zeros[FBM_NB] = {0.0};
+    const double *in[LAW_N_IN];
+    double *res[LAW_N_OUT];
+    in[0] = q;
+    in[1] = v;
+    in[2] = g_ctl.ref;
+    in[3] = g_ctl.mom_hold;
+    in[4] = g_ctl.gains;
+    in[5] = vdot_b_meas != NULL ? vdot_b_meas : zeros;
+    res[0] = out->tau;
+    res[1] = out->qddot_r;
+    res[2] = out->vdot_b;
+    res[3] = &out->det_a;
+    res[4] = out->momentum;
+    if (genfn_call(&LAWS[g_ctl.mode], &g_ctl.work, in, LAW_N_IN, res, LAW_N_OUT) != 0) {
+        return 0;
+    }
+    return all_finite(out->tau, FBM_NA) && all_finite(out->qddot_r, FBM_NA) &&
+           all_finite(out->vdot_b, FBM_NB) && isfinite(out->det_a) &&
+           all_finite(out->momentum, FBM_NMOM);
+}
+
+/* The torque while inputs or outputs are bad: the last good one for max_hold_steps, then 0. */
+static void safe_torque(double tau[FBM_NA])
+{
+    int i;
+    const int hold = g_ctl.hold_count < g_ctl.params.max_hold_steps;
+    for (i = 0; i < FBM_NA; ++i) {
+        tau[i] = hold ? g_ctl.tau_good[i] : 0.0;
+    }
+    if (hold) {
+        g_ctl.hold_count++;
+        g_ctl.health.flags |= CTL_HEALTH_HOLDING;
+    } else {
+        g_ctl.health.flags |= CTL_HEALTH_ZERO_TORQUE;
+    }
+}
+
+static int saturate(const double in[FBM_NA], double tau[FBM_NA])
+{
+    int i, clamped = 0;
+    for (i = 0; i < FBM_NA; ++i) {
+        double x = in[i];
+        if (x > TORQUE_LIMIT[i]) {
+            x = TORQUE_LIMIT[i];
+            clamped = 1;
+        } else if (x < -TORQUE_LIMIT[i]) {
+            x = -TORQUE_LIMIT[i];
+            clamped = 1;
+        }
+        tau[i] = x;
+    }
+    return clamped;
+}
+
+static int max_abs_at_least(const double *x, int n, double bound)
+{
+    int i;
+    for (i = 0; i < n; ++i) {
+        if (fabs(x[i]) >= bound) {
+            return 1;
+        }
+    }
+    return 0;
+}
+
+static int should_enter(double t, const law_out_t *out)
+{
+    const ctl_params_t *p = &g_ctl.params;
+    switch (p->enter) {
+    case CTL_ENTER_BASE_ACCEL: return max_abs_at_least(out->vdot_b, FBM_NB, p->a_max);
+    case CTL_ENTER_DET_BELOW: return fabs(out->det_a) <= p->d_max;
+    case CTL_ENTER_TIME: return t >= p->t_in;
+    default: return 0;
+    }
+}
+
+static int should_exit(double t, const law_out_t *out)
+{
+    const ctl_params_t *p = &g_ctl.params;
+    switch (p->exit) {
+    case CTL_EXIT_DET_ABOVE: return g_ctl.armed && fabs(out->det_a) >= p->d_max;
+    case CTL_EXIT_TIME: return t >= p->t_out;
+    default: return 0;
+    }
+}
+
+/* A new time law to rest at the goal, never faster than the nominal average speed. */
+static void replan_after_exit(double t)
+{
+    const ctl_params_t *p = &g_ctl.params;
+    double s = g_ctl.s, sdot, sddot, remaining;
+    if (p->reparameterize) {
+        sdot = (g_ctl.s - g_ctl.s_prev) / p->dt;
+        sddot = 0.0;
+    } else {
+        traj_time_law(&g_ctl.traj, t, &s, &sdot, &sddot);
+    }
+    remaining = p->duration - t;
+    if (remaining < (1.0 - s) * p->duration) {
+        remaining = (1.0 - s) * p->duration;
+    }
+    if (remaining > 0.0 && s < 1.0) {
+        traj_replan(&g_ctl.traj, t, s, sdot, sddot, remaining);
+    }
+}
+
+/* Switch modes for the next step from this step's outputs (one step of latency). */
+static void supervise(double t, const law_out_t *out)
+{
+    const ctl_params_t *p = &g_ctl.params;
+    int i;
+    if (!g_ctl.entered) {
+        if (should_enter(t, out)) {
+            g_ctl.entered = g_ctl.inside = 1;
+            g_ctl.t_in = t;
+            g_ctl.mode = p->inside_mode;
+            g_ctl.armed = fabs(out->det_a) <= p->d_max;
+            for (i = 0; i < FBM_NMOM; ++i) {
+                g_ctl.mom_hold[i] = out->momentum[i]; /* sample and hold at t_in (eq. 24) */
+            }
+            g_ctl.health.mode_switches++;
+        }
+    } else if (g_ctl.inside) {
+        if (fabs(out->det_a) <= p->d_max) {
+            g_ctl.armed = 1;
+        }
+        if (should_exit(t, out)) {
+            g_ctl.inside = 0;
+            g_ctl.t_out = t;
+            if (p->replan) {
+                replan_after_exit(t);
+            }
+            g_ctl.mode = CTL_MODE_VS;
+            g_ctl.health.mode_switches++;
+        }
+    }
+    g_ctl.s_prev = g_ctl.s;
+}
+
+static void fill_telemetry(ctl_telemetry_t *tel, int mode)
+{
+    int i;
+    if (tel == NULL) {
+        return;
+    }
+    tel->mode = mode;
+    tel->det_a = g_ctl.last.det_a;
+    for (i = 0; i < FBM_NB; ++i) {
+        tel->vdot_b[i] = g_ctl.last.vdot_b[i];
+    }
+    for (i = 0; i < FBM_NMOM; ++i) {
+        tel->momentum[i] = g_ctl.last.momentum[i];
+    }
+    for (i = 0; i < FBM_NA; ++i) {
+        tel->qddot_r[i] = g_ctl.last.qddot_r[i];
+    }
+    for (i = 0; i < FBM_NREF; ++i) {
+        tel->ref[i] = g_ctl.ref[i];
+    }
+    tel->s = g_ctl.s;
+    tel->t_in = g_ctl.t_in;
+    tel->t_out = g_ctl.t_out;
+    tel->health = g_ctl.health;
+}
+
+ctl_status_t ctl_step(double t, const double q[FBM_NV], const double v[FBM_NV],
+                      const double vdot_b_meas[FBM_NB], double tau[FBM_NA],
+                      ctl_telemetry_t *telemetry)
+{
+    law_out_t out;
+    const int mode = g_ctl.mode;
+    ctl_status_t status = CTL_OK;
+    if (tau == NULL) {
+        return CTL_ERR_NULL;
+    }
+    if (!g_ctl.initialised) {
+        int i;
+        for (i = 0; i < FBM_NA; ++i) {
+            tau[i] = 0.0;
+        }
+        return CTL_ERR_NOT_INITIALISED;
+    }
+    g_ctl.health.flags = g_ctl.inside ? CTL_HEALTH_INSIDE : 0u;
+    g_ctl.health.steps++;
+    if (q == NULL || v == NULL || !inputs_valid(t, q, v, vdot_b_meas)) {
+        g_ctl.health.flags |= CTL_HEALTH_INPUT_FAULT;
+        g_ctl.health.input_faults++;
+        safe_torque(tau);
+        status = (q == NULL || v == NULL) ? CTL_ERR_NULL : CTL_ERR_INPUT;
+    } else if (!compute_reference(t, q) || !evaluate_law(q, v, vdot_b_meas, &out)) {
+        g_ctl.health.flags |= CTL_HEALTH_OUTPUT_FAULT;
+        g_ctl.health.output_faults++;
+        safe_torque(tau);
+        status = CTL_ERR_OUTPUT;
+        g_ctl.last_t = t;
+    } else {
+        if (saturate(out.tau, tau)) {
+            g_ctl.health.flags |= CTL_HEALTH_SATURATED;
+            g_ctl.health.saturations++;
+            status = CTL_SATURATED;
+        }
+        g_ctl.last = out;
+        g_ctl.hold_count = 0;
+        g_ctl.last_t = t;
+        {
+            int i;
+            for (i = 0; i < FBM_NA; ++i) {
+                g_ctl.tau_good[i] = tau[i];
+            }
+        }
+        supervise(t, &out);
+    }
+    fill_telemetry(telemetry, mode);
+    return status;
+}
+
+const char *ctl_status_name(ctl_status_t status)
+{
+    switch (status) {
+    case CTL_OK: return "ok";
+    case CTL_SATURATED: return "saturated";
+    case CTL_ERR_NULL: return "null pointer argument";
+    case CTL_ERR_NOT_INITIALISED: return "not initialised";
+    case CTL_ERR_ALREADY_INITIALISED: return "already initialised";
+    case CTL_ERR_PARAMS: return "invalid parameter table";
+    case CTL_ERR_WORK: return "work memory too small";
+    case CTL_ERR_SPARSITY: return "generated output not dense";
+    case CTL_ERR_INPUT: return "invalid input";
+    case CTL_ERR_OUTPUT: return "non-finite law output";
+    default: return "unknown status";
+    }
+}

@@ -1,0 +1,125 @@
+/* Fixed-step reaction controller: resolved acceleration, reaction null space, momentum
+ * conservation and computed torque (Hara, Sato, Kanamiya 2012), with the supervisor that
+ * switches modes near the dynamic singularity.
+ *
+ * One instance, static memory sized from the generated macros, no heap. Call ctl_init once,
+ * ctl_step once per control period, ctl_terminate at the end. Every function returns a
+ * ctl_status_t; ctl_step never writes a non-finite torque. */
+#ifndef CTL_H
+#define CTL_H
+
+#include "fbm_model.h"
+
+/* Status of every call. Values below CTL_ERR_FIRST mean the outputs are the law's outputs. */
+typedef enum {
+    CTL_OK = 0,                  /* outputs computed */
+    CTL_SATURATED = 1,           /* outputs computed, at least one torque clamped to its limit */
+    CTL_ERR_FIRST = 16,
+    CTL_ERR_NULL = 16,           /* a required pointer argument is NULL; nothing written */
+    CTL_ERR_NOT_INITIALISED = 17,/* ctl_step or ctl_terminate before ctl_init */
+    CTL_ERR_ALREADY_INITIALISED = 18, /* ctl_init twice without ctl_terminate */
+    CTL_ERR_PARAMS = 19,         /* the parameter table failed validation; see ctl_params_check */
+    CTL_ERR_WORK = 20,           /* a generated function needs more work memory than reserved */
+    CTL_ERR_SPARSITY = 21,       /* a generated output is not dense */
+    CTL_ERR_INPUT = 22,          /* an input is non-finite or out of range: safe torque output */
+    CTL_ERR_OUTPUT = 23          /* the law's output is non-finite: safe torque output */
+} ctl_status_t;
+
+typedef enum { CTL_MODE_VS = 0, CTL_MODE_VS_OFF = 1, CTL_MODE_MC = 2 } ctl_mode_t;
+
+/* How the neighbourhood of the dynamic singularity is entered and left. */
+typedef enum {
+    CTL_ENTER_NEVER = 0,         /* stay in VS for the whole run */
+    CTL_ENTER_BASE_ACCEL = 1,    /* |vdot_b| >= a_max (the paper's planar t_in) */
+    CTL_ENTER_DET_BELOW = 2,     /* |det A| <= d_max */
+    CTL_ENTER_TIME = 3           /* t >= t_in */
+} ctl_enter_t;
+
+typedef enum {
+    CTL_EXIT_NEVER = 0,
+    CTL_EXIT_DET_ABOVE = 1,      /* |det A| >= d_max, once |det A| has been below d_max inside */
+    CTL_EXIT_TIME = 2            /* t >= t_out */
+} ctl_exit_t;
+
+/* Health word bits (ctl_health_t.flags): the conditions of the last step. */
+#define CTL_HEALTH_INPUT_FAULT  0x01u
+#define CTL_HEALTH_OUTPUT_FAULT 0x02u
+#define CTL_HEALTH_SATURATED    0x04u
+#define CTL_HEALTH_HOLDING      0x08u /* the torque is the last good one, held */
+#define CTL_HEALTH_ZERO_TORQUE  0x10u /* faults lasted longer than max_hold_steps */
+#define CTL_HEALTH_INSIDE       0x20u /* inside the neighbourhood */
+
+/* The parameter table, checked by ctl_params_check at ctl_init. Units SI. */
+typedef struct {
+    double dt;                   /* s, control period, (0, 0.1] */
+    double duration;             /* s, quintic motion time T, > 0 */
+    double kp[6];                /* 1/s^2, resolved acceleration K_p over [v; w], >= 0 */
+    double kd[6];                /* 1/s, K_d, >= 0 */
+    double kvs[FBM_NB];          /* VS gain K_vs (N s/m or N m s/rad), >= 0 */
+    double kmc[FBM_NMOM];        /* MC gain K_mc (1/s), >= 0 */
+    int inside_mode;             /* ctl_mode_t used inside the neighbourhood */
+    int enter;                   /* ctl_enter_t */
+    int exit;                    /* ctl_exit_t */
+    double a_max;                /* m/s^2 or rad/s^2, for CTL_ENTER_BASE_ACCEL, > 0 */
+    double d_max;                /* unit of det A, for the det triggers, > 0 */
+    double t_in, t_out;          /* s, for the time triggers, 0 <= t_in < t_out */
+    int reparameterize;          /* 0/1: during MC the path parameter follows the tip (eq. 31) */
+    int replan;                  /* 0/1: after t_out a new quintic to rest at the goal */
+    double max_deflection;       /* |q_b - q_rest| accepted as input (m or rad), > 0 */
+    double max_rate;             /* |v_all| accepted as input (m/s or rad/s), > 0 */
+    int max_hold_steps;          /* faulty steps the last good torque is held, >= 0 */
+} ctl_params_t;
+
+typedef struct {
+    unsigned flags;              /* CTL_HEALTH_* of the last step */
+    unsigned long steps;         /* ctl_step calls that computed or held an output */
+    unsigned long input_faults;  /* steps with CTL_ERR_INPUT */
+    unsigned long output_faults; /* steps with CTL_ERR_OUTPUT */
+    unsigned long saturations;   /* steps with at least one torque clamped */
+    unsigned long mode_switches; /* neighbourhood entries and exits */
+} ctl_health_t;
+
+/* What one step computed, for the log and the supervisor's user. */
+typedef struct {
+    int mode;                    /* ctl_mode_t of this step */
+    double det_a;                /* det A (or det(A A^T)) at this state */
+    double vdot_b[FBM_NB];       /* base acceleration the law used */
+    double momentum[FBM_NMOM];   /* momentum rows of ctrl_mc at this state */
+    double qddot_r[FBM_NA];      /* commanded joint acceleration */
+    double ref[FBM_NREF];        /* reference of this step (p_d, R_d, V_d, Vdot_d) */
+    double s;                    /* path parameter of this step, [0, 1] */
+    double t_in, t_out;          /* switching times so far, -1 if none */
+    ctl_health_t health;
+} ctl_telemetry_t;
+
+/* Fill a table with the defaults (VS throughout, no switching, 1 ms, zero gains). */
+void ctl_params_default(ctl_params_t *params);
+
+/* Check every entry of a table. Returns CTL_OK or CTL_ERR_PARAMS; when `what` is not NULL,
+ * it points to a static text naming the first bad entry and the expected range. */
+ctl_status_t ctl_params_check(const ctl_params_t *params, const char **what);
+
+/* Validate params, check the generated functions' work sizes and sparsity, and latch the
+ * start of the path from the initial configuration.
+ * \param[in] params   the parameter table (copied)
+ * \param[in] q0       initial configuration q_all (dim FBM_NV) */
+ctl_status_t ctl_init(const ctl_params_t *params, const double q0[FBM_NV]);
+
+/* One control period.
+ * \param[in]  t            time since the start (s), finite, not decreasing
+ * \param[in]  q            measured q_all (dim FBM_NV)
+ * \param[in]  v            measured v_all (dim FBM_NV)
+ * \param[in]  vdot_b_meas  measured base acceleration (dim FBM_NB); may be NULL (zeros)
+ * \param[out] tau          torques (dim FBM_NA), always finite and within the limits
+ * \param[out] telemetry    may be NULL */
+ctl_status_t ctl_step(double t, const double q[FBM_NV], const double v[FBM_NV],
+                      const double vdot_b_meas[FBM_NB], double tau[FBM_NA],
+                      ctl_telemetry_t *telemetry);
+
+/* End the run; ctl_init may be called again afterwards. */
+ctl_status_t ctl_terminate(void);
+
+/* A static, human-readable name of a status. */
+const char *ctl_status_name(ctl_status_t status);
+
+#endif /* CTL_H */

@@ -1,0 +1,96 @@
+/* The controller's parameter table: defaults and validation (the cFS table-validation idea). */
+#include <math.h>
+#include <stddef.h>
+
+#include "ctl.h"
+
+void ctl_params_default(ctl_params_t *params)
+{
+    int i;
+    if (params == NULL) {
+        return;
+    }
+    params->dt = 1e-3;
+    params->duration = 1.0;
+    for (i = 0; i < 6; ++i) {
+        params->kp[i] = 0.0;
+        params->kd[i] = 0.0;
+    }
+    for (i = 0; i < FBM_NB; ++i) {
+        params->kvs[i] = 0.0;
+    }
+    for (i = 0; i < FBM_NMOM; ++i) {
+        params->kmc[i] = 0.0;
+    }
+    params->inside_mode = CTL_MODE_VS_OFF;
+    params->enter = CTL_ENTER_NEVER;
+    params->exit = CTL_EXIT_NEVER;
+    params->a_max = 1.0;
+    params->d_max = 1.0;
+    params->t_in = 0.0;
+    params->t_out = 1.0;
+    params->reparameterize = 0;
+    params->replan = 0;
+    params->max_deflection = 1.0;
+    params->max_rate = 100.0;
+    params->max_hold_steps = 10;
+}
+
+static int is_nonneg(double x) { return isfinite(x) && x >= 0.0; }
+static int is_pos(double x) { return isfinite(x) && x > 0.0; }
+
+static int all_nonneg(const double *x, int n)
+{
+    int i;
+    for (i = 0; i < n; ++i) {
+        if (!is_nonneg(x[i])) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+/* Each check: a condition and the text reported when it fails. */
+ctl_status_t ctl_params_check(const ctl_params_t *p, const char **what)
+{
+    const char *bad = NULL;
+    if (p == NULL) {
+        bad = "parameter table is NULL";
+    } else if (!(is_pos(p->dt) && p->dt <= 0.1)) {
+        bad = "dt must be in (0, 0.1] s";
+    } else if (!(is_pos(p->duration) && p->duration <= 1e4)) {
+        bad = "duration must be in (0, 1e4] s";
+    } else if (!all_nonneg(p->kp, 6)) {
+        bad = "kp must be 6 finite numbers >= 0";
+    } else if (!all_nonneg(p->kd, 6)) {
+        bad = "kd must be 6 finite numbers >= 0";
+    } else if (!all_nonneg(p->kvs, FBM_NB)) {
+        bad = "kvs must be finite numbers >= 0";
+    } else if (!all_nonneg(p->kmc, FBM_NMOM)) {
+        bad = "kmc must be finite numbers >= 0";
+    } else if (p->inside_mode < CTL_MODE_VS || p->inside_mode > CTL_MODE_MC) {
+        bad = "inside_mode must be vs, vs_off or mc";
+    } else if (p->enter < CTL_ENTER_NEVER || p->enter > CTL_ENTER_TIME) {
+        bad = "enter must be never, base_accel, det_below or time";
+    } else if (p->exit < CTL_EXIT_NEVER || p->exit > CTL_EXIT_TIME) {
+        bad = "exit must be never, det_above or time";
+    } else if (!is_pos(p->a_max)) {
+        bad = "a_max must be > 0";
+    } else if (!is_pos(p->d_max)) {
+        bad = "d_max must be > 0";
+    } else if (!(is_nonneg(p->t_in) && isfinite(p->t_out) && p->t_out > p->t_in)) {
+        bad = "t_in and t_out must satisfy 0 <= t_in < t_out";
+    } else if ((p->reparameterize != 0 && p->reparameterize != 1) || (p->replan != 0 && p->replan != 1)) {
+        bad = "reparameterize and replan must be 0 or 1";
+    } else if (p->reparameterize == 1 && p->inside_mode != CTL_MODE_MC) {
+        bad = "reparameterize needs inside_mode = mc";
+    } else if (!is_pos(p->max_deflection) || !is_pos(p->max_rate)) {
+        bad = "max_deflection and max_rate must be > 0";
+    } else if (p->max_hold_steps < 0 || p->max_hold_steps > 1000000) {
+        bad = "max_hold_steps must be in [0, 1000000]";
+    }
+    if (what != NULL) {
+        *what = bad;
+    }
+    return bad == NULL ? CTL_OK : CTL_ERR_PARAMS;
+}

@@ -1,0 +1,21 @@
+/* The model the runtime is compiled for: the generated header of one model, chosen by the
+ * build with -DFBM_MODEL_HEADER='"<model>_model.h"' and -Igenerated/<model>. It provides the
+ * dimensions (FBM_NV, FBM_NB, FBM_NA, FBM_NT, FBM_NMOM, FBM_NGAIN), the work sizes
+ * (FBM_SZ_ARG, _RES, _IW, _W), the model constants (FBM_Q_REST, FBM_TORQUE_LIMIT,
+ * FBM_PATH_DIRECTION, FBM_PATH_LENGTH), FBM_FN(term), the name of a generated function, and
+ * includes CasADi's header with the prototypes of the generated functions. */
+#ifndef FBM_MODEL_H
+#define FBM_MODEL_H
+
+#ifndef FBM_MODEL_HEADER
+#error "define FBM_MODEL_HEADER, e.g. -DFBM_MODEL_HEADER='\"planar3_model.h\"'"
+#endif
+
+#include FBM_MODEL_HEADER
+
+/* A zero-length array is not C99: work arrays have at least one element. */
+#define FBM_ATLEAST1(n) ((n) > 0 ? (n) : 1)
+
+#define FBM_NREF 24 /* p_d (3), R_d (9, column-major), V_d (6), Vdot_d (6) */
+
+#endif /* FBM_MODEL_H */

@@ -1,0 +1,981 @@
+/* The software-in-the-loop parameter file: a line-oriented `key = value...` parser (params.h).
+ *
+ * Two passes over the text, no heap, no recursion, every loop bounded by the length of the
+ * text, a line or a token:
+ *   1. a pre-scan for the first well-formed `model = <name>` line, so that a file written for
+ *      another model is reported as such rather than as a wrong number of values;
+ *   2. the main pass: every line is checked (characters, length, `key = value` shape, known
+ *      key, not seen before, number and type of values, range) into a local copy of the table;
+ *      then the cross-key checks (missing keys in the order of params.h, t_out > t_in,
+ *      |initial_deflection| < plant_max_deflection) and ctl_params_check.
+ * The first error stops the parse; only then is the copy given to the caller. */
+#include <errno.h>
+#include <math.h>
+#include <stddef.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "params.h"
+
+#define PARAMS_LINE_MAX 1024u          /* bytes per line, without the line ending */
+#define PARAMS_NUMBER_MAX 64u          /* characters of one number */
+#define PARAMS_INT_DIGITS 9u           /* significant digits of an integer (fits in a long) */
+#define PARAMS_ECHO_MAX 40u            /* characters of the file quoted in a message */
+#define PARAMS_FILE_MAX 65536u         /* bytes of a file read by sil_params_read */
+
+/* ---------------------------------------------------------------------------------------- */
+/* Messages: a bounded, always NUL-terminated builder (no varargs, truncates silently).      */
+
+typedef struct {
+    char *buf;
+    size_t size;                       /* > 0 */
+    size_t len;                        /* < size */
+} msg_t;
+
+static void msg_begin(msg_t *m, char *buf, size_t size)
+{
+    m->buf = buf;
+    m->size = size;
+    m->len = 0u;
+    m->buf[0] = '\0';
+}
+
+static void msg_char(msg_t *m, char c)
+{
+    if (m->len + 1u < m->size) {
+        m->buf[m->len] = c;
+        m->len += 1u;
+        m->buf[m->len] = '\0';
+    }
+}
+
+static void msg_str(msg_t *m, const char *s)
+{
+    size_t i;
+    if (s == NULL) {
+        return;
+    }
+    for (i = 0u; s[i] != '\0' && m->len + 1u < m->size; ++i) {
+        msg_char(m, s[i]);
+    }
+}
+
+static void msg_size(msg_t *m, size_t v)
+{
+    char digits[24];
+    size_t n = 0u;
+    size_t x = v;
+    size_t i;
+    for (i = 0u; i < sizeof digits; ++i) {
+        digits[n] = "0123456789"[x % 10u];
+        n += 1u;
+        x /= 10u;
+        if (x == 0u) {
+            break;
+        }
+    }
+    for (i = n; i > 0u; --i) {
+        msg_char(m, digits[i - 1u]);
+    }
+}
+
+/* Text of the file, quoted: printable ASCII kept, anything else shown as '?', long text cut. */
+static void msg_quote(msg_t *m, const char *s, size_t n)
+{
+    size_t i;
+    msg_char(m, '\'');
+    for (i = 0u; i < n && i < PARAMS_ECHO_MAX; ++i) {
+        unsigned char c = (unsigned char)s[i];
+        msg_char(m, (c >= 0x20u && c < 0x7Fu) ? (char)c : '?');
+    }
+    if (n > PARAMS_ECHO_MAX) {
+        msg_str(m, "...");
+    }
+    msg_char(m, '\'');
+}
+
+static void msg_line(msg_t *m, size_t line)
+{
+    msg_str(m, "line ");
+    msg_size(m, line);
+    msg_str(m, ": ");
+}
+
+/* ---------------------------------------------------------------------------------------- */
+/* Spans and tokens.                                                                         */
+
+typedef struct {
+    const char *p;
+    size_t n;
+} span_t;
+
+static int is_blank(char c) { return c == ' ' || c == '\t'; }
+static int is_digit(char c) { return c >= '0' && c <= '9'; }
+
+static int is_key_char(char c)
+{
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || is_digit(c) || c == '_';
+}
+
+static span_t span_trim(span_t s)
+{
+    size_t b = 0u;
+    size_t e = s.n;
+    span_t r;
+    while (b < e && is_blank(s.p[b])) {
+        ++b;
+    }
+    while (e > b && is_blank(s.p[e - 1u])) {
+        --e;
+    }
+    r.p = s.p + b;
+    r.n = e - b;
+    return r;
+}
+
+static int span_is(span_t s, const char *word)
+{
+    size_t n = strlen(word);
+    return s.n == n && memcmp(s.p, word, n) == 0;
+}
+
+/* The next blank-separated token of `s` at or after *pos; 0 when there is none. */
+static int next_token(span_t s, size_t *pos, span_t *tok)
+{
+    size_t b = *pos;
+    size_t e;
+    while (b < s.n && is_blank(s.p[b])) {
+        ++b;
+    }
+    if (b >= s.n) {
+        *pos = s.n;
+        return 0;
+    }
+    e = b;
+    while (e < s.n && !is_blank(s.p[e])) {
+        ++e;
+    }
+    tok->p = s.p + b;
+    tok->n = e - b;
+    *pos = e;
+    return 1;
+}
+
+static size_t count_tokens(span_t s)
+{
+    size_t pos = 0u;
+    size_t count = 0u;
+    span_t tok;
+    size_t i;
+    for (i = 0u; i < s.n; ++i) {       /* at most one token per two bytes; bound only */
+        if (!next_token(s, &pos, &tok)) {
+            break;
+        }
+        count += 1u;
+    }
+    return count;
+}
+
+/* Token `index` (from 0) of `s`; an empty span when there are fewer tokens. */
+static span_t nth_token(span_t s, size_t index)
+{
+    size_t pos = 0u;
+    size_t i;
+    span_t tok;
+    span_t none;
+    none.p = s.p;
+    none.n = 0u;
+    for (i = 0u; i <= index; ++i) {
+        if (!next_token(s, &pos, &tok)) {
+            return none;
+        }
+    }
+    return tok;
+}
+
+/* Decimal number: [+-] (digits [. digits*] | . digits) [(e|E) [+-] digits]. This excludes
+ * nan, inf, hex floats and anything strtod would accept beyond plain decimal notation. */
+static int is_decimal(span_t t)
+{
+    size_t i = 0u;
+    size_t mant = 0u;
+    if (i < t.n && (t.p[i] == '+' || t.p[i] == '-')) {
+        ++i;
+    }
+    while (i < t.n && is_digit(t.p[i])) {
+        ++i;
+        ++mant;
+    }
+    if (i < t.n && t.p[i] == '.') {
+        ++i;
+        while (i < t.n && is_digit(t.p[i])) {
+            ++i;
+            ++mant;
+        }
+    }
+    if (mant == 0u) {
+        return 0;
+    }
+    if (i < t.n && (t.p[i] == 'e' || t.p[i] == 'E')) {
+        size_t exp_digits = 0u;
+        ++i;
+        if (i < t.n && (t.p[i] == '+' || t.p[i] == '-')) {
+            ++i;
+        }
+        while (i < t.n && is_digit(t.p[i])) {
+            ++i;
+            ++exp_digits;
+        }
+        if (exp_digits == 0u) {
+            return 0;
+        }
+    }
+    return i == t.n;
+}
+
+typedef enum { NUM_OK = 0, NUM_SYNTAX, NUM_TOO_LONG, NUM_RANGE } num_status_t;
+
+static num_status_t parse_real(span_t t, double *value)
+{
+    char buf[PARAMS_NUMBER_MAX + 1u];
+    char *end = NULL;
+    double x;
+    if (!is_decimal(t)) {
+        return NUM_SYNTAX;
+    }
+    if (t.n > PARAMS_NUMBER_MAX) {
+        return NUM_TOO_LONG;
+    }
+    (void)memcpy(buf, t.p, t.n);
+    buf[t.n] = '\0';
+    errno = 0;
+    x = strtod(buf, &end);
+    if (errno != 0) {
+        return NUM_RANGE;              /* ERANGE: overflow, or underflow to a subnormal or 0 */
+    }
+    if (end != buf + t.n) {
+        return NUM_SYNTAX;             /* e.g. a locale whose decimal point is not '.' */
+    }
+    if (!isfinite(x)) {
+        return NUM_RANGE;
+    }
+    *value = x;
+    return NUM_OK;
+}
+
+/* Integer: [+-] digits, at most PARAMS_INT_DIGITS significant digits. */
+static num_status_t parse_int(span_t t, long *value)
+{
+    size_t i = 0u;
+    size_t significant = 0u;
+    int negative = 0;
+    long v = 0;
+    if (i < t.n && (t.p[i] == '+' || t.p[i] == '-')) {
+        negative = t.p[i] == '-';
+        ++i;
+    }
+    if (i >= t.n) {
+        return NUM_SYNTAX;
+    }
+    for (; i < t.n; ++i) {
+        if (!is_digit(t.p[i])) {
+            return NUM_SYNTAX;
+        }
+        if (v != 0 || t.p[i] != '0') {
+            significant += 1u;
+        }
+        if (significant > PARAMS_INT_DIGITS) {
+            return NUM_RANGE;
+        }
+        v = v * 10 + (long)(t.p[i] - '0');
+    }
+    *value = negative ? -v : v;
+    return NUM_OK;
+}
+
+/* ---------------------------------------------------------------------------------------- */
+/* The keys, in the order of params.h (the order in which missing keys are reported).       */
+
+typedef enum {
+    K_MODEL = 0, K_DT, K_DURATION, K_REST, K_KP, K_KD, K_KVS, K_KMC, K_INSIDE_MODE, K_ENTER,
+    K_EXIT, K_A_MAX, K_D_MAX, K_T_IN, K_T_OUT, K_REPARAMETERIZE, K_REPLAN, K_MAX_DEFLECTION,
+    K_MAX_RATE, K_MAX_HOLD_STEPS, K_PLANT_MAX_DEFLECTION, K_PLANT_MAX_RATE,
+    K_INITIAL_DEFLECTION, K_COUNT
+} key_id_t;
+
+typedef enum { T_NAME, T_REAL, T_INT, T_ENUM } key_type_t;
+
+/* Bound of a range: none, inclusive or exclusive. */
+typedef enum { B_NONE = 0, B_INCL, B_EXCL } bound_t;
+
+typedef struct {
+    const char *name;
+    int value;
+} enum_name_t;
+
+typedef struct {
+    const char *name;
+    key_type_t type;
+    size_t count;                      /* number of values */
+    bound_t lo_kind, hi_kind;          /* T_REAL */
+    double lo, hi;
+    long ilo, ihi;                     /* T_INT, inclusive */
+    const enum_name_t *names;          /* T_ENUM */
+    size_t n_names;
+    const char *expect;                /* what a value must be, for the messages */
+} key_def_t;
+
+static const enum_name_t MODE_NAMES[] = {
+    {"vs", CTL_MODE_VS}, {"vs_off", CTL_MODE_VS_OFF}, {"mc", CTL_MODE_MC}};
+static const enum_name_t ENTER_NAMES[] = {
+    {"never", CTL_ENTER_NEVER}, {"base_accel", CTL_ENTER_BASE_ACCEL},
+    {"det_below", CTL_ENTER_DET_BELOW}, {"time", CTL_ENTER_TIME}};
+static const enum_name_t EXIT_NAMES[] = {
+    {"never", CTL_EXIT_NEVER}, {"det_above", CTL_EXIT_DET_ABOVE}, {"time", CTL_EXIT_TIME}};
+
+#define NNAMES(a) (sizeof(a) / sizeof((a)[0]))
+#define REAL(nm, cnt, lk, l, hk, h, ex) {nm, T_REAL, cnt, lk, hk, l, h, 0, 0, NULL, 0u, ex}
+#define INT(nm, l, h, ex) {nm, T_INT, 1u, B_NONE, B_NONE, 0.0, 0.0, l, h, NULL, 0u, ex}
+#define ENUM(nm, tab, ex) {nm, T_ENUM, 1u, B_NONE, B_NONE, 0.0, 0.0, 0, 0, tab, NNAMES(tab), ex}
+
+static const key_def_t KEYS[] = {
+    {"model", T_NAME, 1u, B_NONE, B_NONE, 0.0, 0.0, 0, 0, NULL, 0u, FBM_MODEL_NAME},
+    REAL("dt", 1u, B_EXCL, 0.0, B_INCL, 0.1, "in (0, 0.1] s"),
+    REAL("duration", 1u, B_EXCL, 0.0, B_INCL, 1e4, "in (0, 1e4] s"),
+    REAL("rest", 1u, B_INCL, 0.0, B_INCL, 1e4, "in [0, 1e4] s"),
+    REAL("kp", 6u, B_INCL, 0.0, B_NONE, 0.0, ">= 0"),
+    REAL("kd", 6u, B_INCL, 0.0, B_NONE, 0.0, ">= 0"),
+    REAL("kvs", (size_t)FBM_NB, B_INCL, 0.0, B_NONE, 0.0, ">= 0"),
+    REAL("kmc", (size_t)FBM_NMOM, B_INCL, 0.0, B_NONE, 0.0, ">= 0"),
+    ENUM("inside_mode", MODE_NAMES, "one of vs, vs_off, mc"),
+    ENUM("enter", ENTER_NAMES, "one of never, base_accel, det_below, time"),
+    ENUM("exit", EXIT_NAMES, "one of never, det_above, time"),
+    REAL("a_max", 1u, B_EXCL, 0.0, B_NONE, 0.0, "> 0"),
+    REAL("d_max", 1u, B_EXCL, 0.0, B_NONE, 0.0, "> 0"),
+    REAL("t_in", 1u, B_INCL, 0.0, B_NONE, 0.0, ">= 0 s"),
+    REAL("t_out", 1u, B_NONE, 0.0, B_NONE, 0.0, "> t_in"), /* checked after all keys */
+    INT("reparameterize", 0, 1, "0 or 1"),
+    INT("replan", 0, 1, "0 or 1"),
+    REAL("max_deflection", 1u, B_EXCL, 0.0, B_NONE, 0.0, "> 0"),
+    REAL("max_rate", 1u, B_EXCL, 0.0, B_NONE, 0.0, "> 0"),
+    INT("max_hold_steps", 0, 1000000, "in [0, 1000000]"),
+    REAL("plant_max_deflection", 1u, B_EXCL, 0.0, B_NONE, 0.0, "> 0"),
+    REAL("plant_max_rate", 1u, B_EXCL, 0.0, B_NONE, 0.0, "> 0"),
+    REAL("initial_deflection", (size_t)FBM_NB, B_NONE, 0.0, B_NONE, 0.0,
+         "with |x| < plant_max_deflection"), /* checked after all keys */
+};
+
+#undef REAL
+#undef INT
+#undef ENUM
+
+/* The table and the enum agree (a negative array size stops the build otherwise). */
+typedef char params_keys_table_matches_enum[(NNAMES(KEYS) == (size_t)K_COUNT) ? 1 : -1];
+
+/* The largest list (kp and kd have 6 values): the size of the value buffer. */
+#define PARAMS_MAX2(a, b) ((a) > (b) ? (a) : (b))
+#define PARAMS_LIST_MAX PARAMS_MAX2((size_t)6, PARAMS_MAX2((size_t)FBM_NB, (size_t)FBM_NMOM))
+
+static double *real_target(sil_params_t *p, key_id_t id)
+{
+    switch (id) {
+    case K_DT: return &p->ctl.dt;
+    case K_DURATION: return &p->ctl.duration;
+    case K_REST: return &p->rest;
+    case K_KP: return p->ctl.kp;
+    case K_KD: return p->ctl.kd;
+    case K_KVS: return p->ctl.kvs;
+    case K_KMC: return p->ctl.kmc;
+    case K_A_MAX: return &p->ctl.a_max;
+    case K_D_MAX: return &p->ctl.d_max;
+    case K_T_IN: return &p->ctl.t_in;
+    case K_T_OUT: return &p->ctl.t_out;
+    case K_MAX_DEFLECTION: return &p->ctl.max_deflection;
+    case K_MAX_RATE: return &p->ctl.max_rate;
+    case K_PLANT_MAX_DEFLECTION: return &p->plant.max_deflection;
+    case K_PLANT_MAX_RATE: return &p->plant.max_rate;
+    case K_INITIAL_DEFLECTION: return p->initial_deflection;
+    default: return NULL;
+    }
+}
+
+static int *int_target(sil_params_t *p, key_id_t id)
+{
+    switch (id) {
+    case K_INSIDE_MODE: return &p->ctl.inside_mode;
+    case K_ENTER: return &p->ctl.enter;
+    case K_EXIT: return &p->ctl.exit;
+    case K_REPARAMETERIZE: return &p->ctl.reparameterize;
+    case K_REPLAN: return &p->ctl.replan;
+    case K_MAX_HOLD_STEPS: return &p->ctl.max_hold_steps;
+    default: return NULL;
+    }
+}
+
+static int find_key(span_t key, key_id_t *id)
+{
+    size_t i;
+    for (i = 0u; i < (size_t)K_COUNT; ++i) {
+        if (span_is(key, KEYS[i].name)) {
+            *id = (key_id_t)i;
+            return 1;
+        }
+    }
+    return 0;
+}
+
+static int in_range(const key_def_t *k, double x)
+{
+    int ok = 1;
+    if (k->lo_kind == B_INCL) {
+        ok = ok && x >= k->lo;
+    } else if (k->lo_kind == B_EXCL) {
+        ok = ok && x > k->lo;
+    }
+    if (k->hi_kind == B_INCL) {
+        ok = ok && x <= k->hi;
+    } else if (k->hi_kind == B_EXCL) {
+        ok = ok && x < k->hi;
+    }
+    return ok;
+}
+
+/* ---------------------------------------------------------------------------------------- */
+/* Lines.                                                                                    */
+
+/* The line starting at `pos`: its content without the line ending (LF, CRLF, or a final CR
+ * at the end of the text), and the position of the next line. */
+static span_t line_at(const char *text, size_t length, size_t pos, size_t *next)
+{
+    span_t line;
+    size_t e = pos;
+    while (e < length && text[e] != '\n') {
+        ++e;
+    }
+    *next = e < length ? e + 1u : length;
+    if (e > pos && text[e - 1u] == '\r') {
+        --e;
+    }
+    line.p = text + pos;
+    line.n = e - pos;
+    return line;
+}
+
+typedef enum {
+    L_BLANK = 0,                       /* empty or comment only */
+    L_ENTRY,                           /* key and value found, key well-formed */
+    L_TOO_LONG,
+    L_CONTROL,                         /* a control character (column in *col) */
+    L_NO_EQUALS,
+    L_NO_KEY,
+    L_BAD_KEY
+} line_kind_t;
+
+/* Split a line into key and value (both trimmed, the value without its comment). */
+static line_kind_t split_line(span_t line, span_t *key, span_t *value, span_t *content,
+                              size_t *col)
+{
+    size_t i;
+    size_t hash = line.n;
+    size_t eq;
+    span_t s;
+    if (line.n > PARAMS_LINE_MAX) {
+        return L_TOO_LONG;
+    }
+    for (i = 0u; i < line.n; ++i) {
+        unsigned char c = (unsigned char)line.p[i];
+        if ((c < 0x20u && c != (unsigned char)'\t') || c == 0x7Fu) {
+            *col = i + 1u;
+            return L_CONTROL;
+        }
+    }
+    for (i = 0u; i < line.n; ++i) {
+        if (line.p[i] == '#') {
+            hash = i;
+            break;
+        }
+    }
+    s.p = line.p;
+    s.n = hash;
+    s = span_trim(s);
+    *content = s;
+    if (s.n == 0u) {
+        return L_BLANK;
+    }
+    eq = s.n;
+    for (i = 0u; i < s.n; ++i) {
+        if (s.p[i] == '=') {
+            eq = i;
+            break;
+        }
+    }
+    if (eq == s.n) {
+        return L_NO_EQUALS;
+    }
+    key->p = s.p;
+    key->n = eq;
+    *key = span_trim(*key);
+    value->p = s.p + eq + 1u;
+    value->n = s.n - eq - 1u;
+    *value = span_trim(*value);
+    if (key->n == 0u) {
+        return L_NO_KEY;
+    }
+    for (i = 0u; i < key->n; ++i) {
+        if (!is_key_char(key->p[i])) {
+            return L_BAD_KEY;
+        }
+    }
+    return L_ENTRY;
+}
+
+/* ---------------------------------------------------------------------------------------- */
+/* Messages of the value checks.                                                             */
+
+static void msg_value_ref(msg_t *m, const key_def_t *k, size_t index)
+{
+    msg_str(m, k->name);
+    if (k->count > 1u) {
+        msg_str(m, " value ");
+        msg_size(m, index + 1u);
+    }
+}
+
+static void msg_count(msg_t *m, size_t line, const key_def_t *k, size_t got)
+{
+    msg_line(m, line);
+    msg_str(m, k->name);
+    msg_str(m, " expects ");
+    msg_size(m, k->count);
+    msg_str(m, k->count == 1u ? " value, got " : " values, got ");
+    msg_size(m, got);
+}
+
+static void msg_number(msg_t *m, size_t line, const key_def_t *k, size_t index, span_t tok,
+                       num_status_t st)
+{
+    msg_line(m, line);
+    msg_value_ref(m, k, index);
+    if (st == NUM_TOO_LONG) {
+        msg_str(m, " must be a number of at most ");
+        msg_size(m, PARAMS_NUMBER_MAX);
+        msg_str(m, " characters; got ");
+    } else if (st == NUM_RANGE) {
+        msg_str(m, k->type == T_INT ? " has too many digits, expected an integer, "
+                                    : " is outside the range of a normal double, expected ");
+        msg_str(m, k->expect);
+        msg_str(m, "; got ");
+    } else if (k->type == T_INT) {
+        msg_str(m, " must be an integer, ");
+        msg_str(m, k->expect);
+        msg_str(m, " (digits only); got ");
+    } else {
+        msg_str(m, " must be a decimal number ");
+        msg_str(m, k->expect);
+        msg_str(m, " (like 1.5e-3; nan, inf and hex are refused); got ");
+    }
+    msg_quote(m, tok.p, tok.n);
+}
+
+static void msg_range(msg_t *m, size_t line, const key_def_t *k, size_t index, span_t tok)
+{
+    msg_line(m, line);
+    msg_value_ref(m, k, index);
+    msg_str(m, " must be ");
+    msg_str(m, k->expect);
+    msg_str(m, "; got ");
+    msg_quote(m, tok.p, tok.n);
+}
+
+static int check_model_name(msg_t *m, size_t line, span_t name)
+{
+    if (span_is(name, FBM_MODEL_NAME)) {
+        return 0;
+    }
+    msg_line(m, line);
+    msg_str(m, "this binary is built for model '" FBM_MODEL_NAME "', the file is for ");
+    msg_quote(m, name.p, name.n);
+    return -1;
+}
+
+/* A key of the table without a field or with too many values: a bug of this file. */
+static void msg_internal(msg_t *m, const key_def_t *k)
+{
+    msg_str(m, "internal error: no field for key ");
+    msg_str(m, k->name);
+}
+
+/* Parse the values of one entry into `p`. Returns 0, or -1 with a message. */
+static int parse_value(msg_t *m, size_t line, key_id_t id, span_t value, sil_params_t *p)
+{
+    const key_def_t *k = &KEYS[id];
+    size_t got = count_tokens(value);
+    size_t pos = 0u;
+    size_t i;
+    span_t tok;
+    tok.p = value.p;
+    tok.n = 0u;
+    if (got != k->count) {
+        msg_count(m, line, k, got);
+        return -1;
+    }
+    if (k->type != T_REAL && !next_token(value, &pos, &tok)) {
+        msg_count(m, line, k, 0u);     /* not reached: the count is 1 */
+        return -1;
+    }
+    if (k->type == T_NAME) {
+        return check_model_name(m, line, tok);
+    }
+    if (k->type == T_ENUM) {
+        int *target = int_target(p, id);
+        if (target == NULL) {
+            msg_internal(m, k);
+            return -1;
+        }
+        for (i = 0u; i < k->n_names; ++i) {
+            if (span_is(tok, k->names[i].name)) {
+                *target = k->names[i].value;
+                return 0;
+            }
+        }
+        msg_line(m, line);
+        msg_str(m, k->name);
+        msg_str(m, " must be ");
+        msg_str(m, k->expect);
+        msg_str(m, "; got ");
+        msg_quote(m, tok.p, tok.n);
+        return -1;
+    }
+    if (k->type == T_INT) {
+        int *target = int_target(p, id);
+        long v = 0;
+        num_status_t st = parse_int(tok, &v);
+        if (st != NUM_OK) {
+            msg_number(m, line, k, 0u, tok, st);
+            return -1;
+        }
+        if (v < k->ilo || v > k->ihi) {
+            msg_range(m, line, k, 0u, tok);
+            return -1;
+        }
+        if (target == NULL) {
+            msg_internal(m, k);
+            return -1;
+        }
+        *target = (int)v;
+        return 0;
+    }
+    {
+        double *target = real_target(p, id);
+        double vals[PARAMS_LIST_MAX];
+        if (target == NULL || k->count > PARAMS_LIST_MAX) {
+            msg_internal(m, k);
+            return -1;
+        }
+        for (i = 0u; i < k->count; ++i) {
+            num_status_t st;
+            if (!next_token(value, &pos, &tok)) {
+                msg_count(m, line, k, i); /* not reached: the count was checked */
+                return -1;
+            }
+            st = parse_real(tok, &vals[i]);
+            if (st != NUM_OK) {
+                msg_number(m, line, k, i, tok, st);
+                return -1;
+            }
+            if (!in_range(k, vals[i])) {
+                msg_range(m, line, k, i, tok);
+                return -1;
+            }
+        }
+        for (i = 0u; i < k->count; ++i) {
+            target[i] = vals[i];
+        }
+        return 0;
+    }
+}
+
+/* ---------------------------------------------------------------------------------------- */
+/* The two passes.                                                                           */
+
+/* Pass 1: the first well-formed `model = <one name>` line, if any, must name this model. */
+static int check_model(msg_t *m, const char *text, size_t length)
+{
+    size_t pos = 0u;
+    size_t line;
+    for (line = 1u; pos < length; ++line) {
+        span_t key = {NULL, 0u};
+        span_t value = {NULL, 0u};
+        span_t content = {NULL, 0u};
+        size_t col = 0u;
+        span_t l = line_at(text, length, pos, &pos);
+        if (split_line(l, &key, &value, &content, &col) == L_ENTRY && span_is(key, "model") &&
+            count_tokens(value) == 1u) {
+            return check_model_name(m, line, nth_token(value, 0u));
+        }
+    }
+    return 0;
+}
+
+static void msg_key_list(msg_t *m)
+{
+    size_t i;
+    for (i = 0u; i < (size_t)K_COUNT; ++i) {
+        msg_str(m, i == 0u ? "" : ", ");
+        msg_str(m, KEYS[i].name);
+    }
+}
+
+/* Pass 2. */
+static int parse_lines(msg_t *m, const char *text, size_t length, sil_params_t *p,
+                       size_t seen[K_COUNT], span_t values[K_COUNT], size_t *entries)
+{
+    size_t pos = 0u;
+    size_t line;
+    *entries = 0u;
+    for (line = 1u; pos < length; ++line) {
+        span_t key = {NULL, 0u};
+        span_t value = {NULL, 0u};
+        span_t content = {NULL, 0u};
+        size_t col = 0u;
+        key_id_t id = K_MODEL;
+        span_t l = line_at(text, length, pos, &pos);
+        line_kind_t kind;
+        if (line == 1u && l.n >= 3u && (unsigned char)l.p[0] == 0xEFu &&
+            (unsigned char)l.p[1] == 0xBBu && (unsigned char)l.p[2] == 0xBFu) {
+            msg_line(m, line);
+            msg_str(m, "the file starts with a UTF-8 byte-order mark; save it as plain ASCII");
+            return -1;
+        }
+        kind = split_line(l, &key, &value, &content, &col);
+        switch (kind) {
+        case L_BLANK:
+            continue;
+        case L_TOO_LONG:
+            msg_line(m, line);
+            msg_str(m, "line is longer than ");
+            msg_size(m, PARAMS_LINE_MAX);
+            msg_str(m, " characters (");
+            msg_size(m, l.n);
+            msg_str(m, ")");
+            return -1;
+        case L_CONTROL:
+            msg_line(m, line);
+            msg_str(m, "control character at column ");
+            msg_size(m, col);
+            msg_str(m, "; expected printable text, spaces and tabs");
+            return -1;
+        case L_NO_EQUALS:
+            msg_line(m, line);
+            msg_str(m, "expected 'key = value', got ");
+            msg_quote(m, content.p, content.n);
+            return -1;
+        case L_NO_KEY:
+            msg_line(m, line);
+            msg_str(m, "expected a key before '=', got ");
+            msg_quote(m, content.p, content.n);
+            return -1;
+        case L_BAD_KEY:
+            msg_line(m, line);
+            msg_str(m, "malformed key ");
+            msg_quote(m, key.p, key.n);
+            msg_str(m, "; keys are letters, digits and '_'");
+            return -1;
+        case L_ENTRY:
+        default:
+            break;
+        }
+        if (!find_key(key, &id)) {
+            msg_line(m, line);
+            msg_str(m, "unknown key ");
+            msg_quote(m, key.p, key.n);
+            msg_str(m, "; the keys are ");
+            msg_key_list(m);
+            return -1;
+        }
+        if (seen[id] != 0u) {
+            msg_line(m, line);
+            msg_str(m, "duplicated key '");
+            msg_str(m, KEYS[id].name);
+            msg_str(m, "' (first at line ");
+            msg_size(m, seen[id]);
+            msg_str(m, ")");
+            return -1;
+        }
+        if (parse_value(m, line, id, value, p) != 0) {
+            return -1;
+        }
+        seen[id] = line;
+        values[id] = value;
+        *entries += 1u;
+    }
+    return 0;
+}
+
+/* "missing key 'kp' (expected kp = 6 numbers, each >= 0)" */
+static void msg_missing(msg_t *m, const key_def_t *k)
+{
+    msg_str(m, "missing key '");
+    msg_str(m, k->name);
+    msg_str(m, "' (expected ");
+    msg_str(m, k->name);
+    msg_str(m, " = ");
+    if (k->type == T_REAL && k->count == 1u) {
+        msg_str(m, "a number ");
+    } else if (k->type == T_REAL) {
+        msg_size(m, k->count);
+        msg_str(m, " numbers, each ");
+    } else if (k->type == T_INT) {
+        msg_str(m, "an integer, ");
+    } else {
+        /* T_NAME, T_ENUM: the expectation says it all */
+    }
+    msg_str(m, k->expect);
+    msg_str(m, ")");
+}
+
+/* After all lines: missing keys, then the checks that involve two keys. */
+static int check_all(msg_t *m, const sil_params_t *p, const size_t seen[K_COUNT],
+                     const span_t values[K_COUNT], size_t entries)
+{
+    size_t i;
+    const char *what = NULL;
+    if (entries == 0u) {
+        msg_str(m, "the parameter file has no entries (empty or comments only); expected the keys ");
+        msg_key_list(m);
+        return -1;
+    }
+    for (i = 0u; i < (size_t)K_COUNT; ++i) {
+        if (seen[i] == 0u) {
+            msg_missing(m, &KEYS[i]);
+            return -1;
+        }
+    }
+    if (!(p->ctl.t_out > p->ctl.t_in)) {
+        msg_line(m, seen[K_T_OUT]);
+        msg_str(m, "t_out must be > t_in (");
+        msg_quote(m, values[K_T_IN].p, values[K_T_IN].n);
+        msg_str(m, " at line ");
+        msg_size(m, seen[K_T_IN]);
+        msg_str(m, "); got ");
+        msg_quote(m, values[K_T_OUT].p, values[K_T_OUT].n);
+        return -1;
+    }
+    for (i = 0u; i < (size_t)FBM_NB; ++i) {
+        double x = p->initial_deflection[i];
+        double bound = p->plant.max_deflection;
+        if (!(x < bound && x > -bound)) {
+            span_t tok = nth_token(values[K_INITIAL_DEFLECTION], i);
+            msg_line(m, seen[K_INITIAL_DEFLECTION]);
+            msg_value_ref(m, &KEYS[K_INITIAL_DEFLECTION], i);
+            msg_str(m, " must satisfy |x| < plant_max_deflection (");
+            msg_quote(m, values[K_PLANT_MAX_DEFLECTION].p, values[K_PLANT_MAX_DEFLECTION].n);
+            msg_str(m, " at line ");
+            msg_size(m, seen[K_PLANT_MAX_DEFLECTION]);
+            msg_str(m, "); got ");
+            msg_quote(m, tok.p, tok.n);
+            return -1;
+        }
+    }
+    if (ctl_params_check(&p->ctl, &what) != CTL_OK) {
+        msg_str(m, "the controller's table check failed: ");
+        msg_str(m, what != NULL ? what : "(no reason given)");
+        return -1;
+    }
+    return 0;
+}
+
+/* ---------------------------------------------------------------------------------------- */
+
+int sil_params_parse(const char *text, size_t length, sil_params_t *out, char *err, size_t err_size)
+{
+    msg_t m;
+    sil_params_t copy;
+    size_t seen[K_COUNT];
+    span_t values[K_COUNT];
+    size_t entries = 0u;
+    size_t i;
+    if (err == NULL || err_size == 0u) {
+        return -1;                     /* nowhere to say why */
+    }
+    msg_begin(&m, err, err_size);
+    if (text == NULL || out == NULL) {
+        msg_str(&m, text == NULL ? "sil_params_parse: text is NULL" : "sil_params_parse: out is NULL");
+        return -1;
+    }
+    (void)memset(&copy, 0, sizeof copy);
+    for (i = 0u; i < (size_t)K_COUNT; ++i) {
+        seen[i] = 0u;
+        values[i].p = text;
+        values[i].n = 0u;
+    }
+    if (check_model(&m, text, length) != 0) {
+        return -1;
+    }
+    if (parse_lines(&m, text, length, &copy, seen, values, &entries) != 0) {
+        return -1;
+    }
+    if (check_all(&m, &copy, seen, values, entries) != 0) {
+        return -1;
+    }
+    *out = copy;
+    err[0] = '\0';
+    return 0;
+}
+
+int sil_params_read(const char *path, sil_params_t *out, char *err, size_t err_size)
+{
+    /* The file's bytes, one more than the limit to detect a larger file. Not reentrant. */
+    static char s_file_buf[PARAMS_FILE_MAX + 1u];
+    msg_t m;
+    FILE *f;
+    size_t n;
+    int read_error;
+    int close_error;
+    int saved_errno;
+    if (err == NULL || err_size == 0u) {
+        return -1;
+    }
+    msg_begin(&m, err, err_size);
+    if (path == NULL || out == NULL) {
+        msg_str(&m, path == NULL ? "sil_params_read: path is NULL" : "sil_params_read: out is NULL");
+        return -1;
+    }
+    errno = 0;
+    f = fopen(path, "rb");
+    if (f == NULL) {
+        saved_errno = errno;
+        msg_str(&m, "cannot open parameter file ");
+        msg_quote(&m, path, strlen(path));
+        msg_str(&m, ": ");
+        msg_str(&m, saved_errno != 0 ? strerror(saved_errno) : "unknown error");
+        return -1;
+    }
+    errno = 0;
+    n = fread(s_file_buf, 1u, sizeof s_file_buf, f);
+    read_error = ferror(f);
+    saved_errno = errno;
+    close_error = fclose(f);
+    if (read_error != 0) {
+        msg_str(&m, "cannot read parameter file ");
+        msg_quote(&m, path, strlen(path));
+        msg_str(&m, ": ");
+        msg_str(&m, saved_errno != 0 ? strerror(saved_errno) : "read error");
+        return -1;
+    }
+    if (close_error != 0) {
+        msg_str(&m, "cannot close parameter file ");
+        msg_quote(&m, path, strlen(path));
+        return -1;
+    }
+    if (n > PARAMS_FILE_MAX) {
+        msg_str(&m, "parameter file ");
+        msg_quote(&m, path, strlen(path));
+        msg_str(&m, " is larger than ");
+        msg_size(&m, PARAMS_FILE_MAX);
+        msg_str(&m, " bytes");
+        return -1;
+    }
+    return sil_params_parse(s_file_buf, n, out, err, err_size);
+}

@@ -1,0 +1,82 @@
+/* The software-in-the-loop parameter file: one `key = value...` entry per line, `#` comments.
+ * Every key is required exactly once; unknown, duplicated, malformed or out-of-range entries
+ * are refused with a message that names the line, the key and what was expected.
+ *
+ * Keys (values are decimal numbers unless said otherwise; lists are space-separated):
+ *   model                 name; must equal FBM_MODEL_NAME (the model this binary was built for)
+ *   dt                    s, control and integration step, (0, 0.1]
+ *   duration              s, quintic motion time, (0, 1e4]
+ *   rest                  s, time at rest after the motion, [0, 1e4]
+ *   kp                    6 numbers >= 0 (1/s^2)
+ *   kd                    6 numbers >= 0 (1/s)
+ *   kvs                   FBM_NB numbers >= 0
+ *   kmc                   FBM_NMOM numbers >= 0
+ *   inside_mode           vs | vs_off | mc
+ *   enter                 never | base_accel | det_below | time
+ *   exit                  never | det_above | time
+ *   a_max                 > 0
+ *   d_max                 > 0
+ *   t_in                  >= 0
+ *   t_out                 > t_in
+ *   reparameterize        0 | 1
+ *   replan                0 | 1
+ *   max_deflection        > 0, the controller's input guard
+ *   max_rate              > 0, the controller's input guard
+ *   max_hold_steps        integer in [0, 1000000]
+ *   plant_max_deflection  > 0, breakdown bound of the simulated plant
+ *   plant_max_rate        > 0, breakdown bound of the simulated plant
+ *   initial_deflection    FBM_NB numbers, q_b - q_rest at t = 0, each |.| < plant_max_deflection
+ *
+ * Details of the syntax (as implemented by params.c):
+ *   - Keys are case-sensitive and may appear in any order. Spaces and tabs around the key, the
+ *     `=` and the values are free; `key=value` is accepted. Lists are separated by spaces or
+ *     tabs (no commas).
+ *   - `#` starts a comment anywhere on a line, up to the end of the line; blank and
+ *     comment-only lines are ignored. Comments may hold any text except control characters.
+ *   - Lines end with LF or CRLF; the last line may lack its line ending. A line is at most
+ *     1024 bytes (without its line ending). Control characters other than tab (NUL, a lone CR,
+ *     form feed, ...) and a leading UTF-8 byte-order mark are refused.
+ *   - Numbers are plain decimal: [+-]digits[.digits][(e|E)[+-]digits] (".5" and "5." too),
+ *     at most 64 characters; nan, inf, hex floats, digit separators and units are refused, as
+ *     is a value that overflows or underflows a normal double (e.g. 1e999, 1e-310).
+ *     max_hold_steps, reparameterize and replan are integers: [+-]digits only ("1.0" refused).
+ *   - The name of `model` is one token, compared exactly with FBM_MODEL_NAME.
+ *
+ * Order of the checks: a mismatching `model` (the first well-formed model line) is reported
+ * first, whatever else is wrong, since a file for another model has other list lengths; then
+ * the lines in order (the first bad line is reported); then the first missing key in the order
+ * above; then t_out > t_in and |initial_deflection| < plant_max_deflection; then
+ * ctl_params_check (e.g. reparameterize = 1 needs inside_mode = mc).
+ * Every message is one line; it starts with "line N: " when it concerns a line, and names the
+ * key and what was expected, e.g. "line 7: kp expects 6 values, got 5". Text quoted from the
+ * file is cut at 40 characters and shows non-printable bytes as '?'.
+ */
+#ifndef PARAMS_H
+#define PARAMS_H
+
+#include <stddef.h>
+
+#include "ctl.h"
+#include "plant.h"
+
+typedef struct {
+    ctl_params_t ctl;
+    plant_limits_t plant;
+    double rest;                              /* s */
+    double initial_deflection[FBM_NB];
+} sil_params_t;
+
+/* Parse and validate a parameter file held in memory (`text`, `length` bytes, need not be
+ * NUL-terminated; bytes after `length` are never read). Returns 0, fills `out` and writes an
+ * empty string into `err` on success; returns -1 and writes a one-line message into `err`
+ * (size `err_size`, always NUL-terminated, truncated if too small) otherwise. On failure `out`
+ * is not written at all. `err` must not be NULL and `err_size` must be > 0: otherwise -1 is
+ * returned and nothing is written. No heap, no static state: reentrant. */
+int sil_params_parse(const char *text, size_t length, sil_params_t *out, char *err, size_t err_size);
+
+/* Read and parse a file: as sil_params_parse, plus a message when the file cannot be opened
+ * or read, or is larger than 65536 bytes. The file is read into a static buffer: not
+ * reentrant (one call at a time). */
+int sil_params_read(const char *path, sil_params_t *out, char *err, size_t err_size);
+
+#endif /* PARAMS_H */

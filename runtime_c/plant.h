@@ -1,0 +1,44 @@
+/* The simulated plant: the full nonlinear model of eq. 1 (the generated forward dynamics with
+ * the base springs and dampers and D_m), integrated by RK4 at a fixed step with the torque held
+ * over the step, and breakdown detection. */
+#ifndef PLANT_H
+#define PLANT_H
+
+#include "fbm_model.h"
+
+typedef enum {
+    PLANT_OK = 0,
+    PLANT_NONFINITE = 1,         /* the state is not finite */
+    PLANT_DEFLECTION = 2,        /* |q_b - q_rest| exceeds max_deflection */
+    PLANT_RATE = 3,              /* |v_all| exceeds max_rate */
+    PLANT_ERR_WORK = 4,          /* the forward dynamics needs more work memory than reserved */
+    PLANT_ERR_NULL = 5           /* a required pointer argument is NULL */
+} plant_status_t;
+
+typedef struct {
+    double max_deflection;       /* breakdown bound on |q_b - q_rest| (m or rad) */
+    double max_rate;             /* breakdown bound on |v_all| (m/s or rad/s) */
+} plant_limits_t;
+
+/* Check the generated forward dynamics' work sizes. */
+plant_status_t plant_init(void);
+
+/* One RK4 step of length dt with tau held.
+ * \param[in,out] q     q_all (dim FBM_NV)
+ * \param[in,out] v     v_all (dim FBM_NV)
+ * \param[in]     tau   actuated torques (dim FBM_NA)
+ * \param[in]     dt    step (s)
+ * \param[in]     limits breakdown bounds
+ * \param[out]    vdot  acceleration at the start of the step (dim FBM_NV); may be NULL
+ * On a breakdown the state is the state after the step (for the log) and the status says why. */
+plant_status_t plant_rk4(double q[FBM_NV], double v[FBM_NV], const double tau[FBM_NA], double dt,
+                         const plant_limits_t *limits, double vdot[FBM_NV]);
+
+/* The forward dynamics at one state. */
+plant_status_t plant_fd(const double q[FBM_NV], const double v[FBM_NV], const double tau[FBM_NA],
+                        double vdot[FBM_NV]);
+
+/* A static, human-readable reason for a status. */
+const char *plant_status_name(plant_status_t status);
+
+#endif /* PLANT_H */

@@ -1,0 +1,261 @@
+/* Software-in-the-loop run: the controller of ctl.c against the plant of plant.c.
+ *
+ * usage: fbm_sil PARAMS OUT_PREFIX
+ *
+ * Reads and validates PARAMS (params.h), runs the scenario at the fixed step, and writes
+ * OUT_PREFIX.csv (one row per control step) and OUT_PREFIX.json (metrics). Both are written
+ * under a .partial name and renamed when complete: a failed or interrupted run leaves no
+ * half-written log under the final names. A breakdown of the plant is a result: the run stops,
+ * the logs are written with the time and the reason, and the exit status is 0.
+ * Exit status: 0 run done, 2 usage or parameter error, 3 I/O error, 4 controller set-up error. */
+#define _POSIX_C_SOURCE 199309L /* clock_gettime: this executable is the host side, not flight code */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+#include <time.h>
+
+#include "ctl.h"
+#include "genfn.h"
+#include "params.h"
+#include "plant.h"
+
+enum { EXIT_DONE = 0, EXIT_USAGE = 2, EXIT_IO = 3, EXIT_SETUP = 4 };
+enum { PATH_MAX_LEN = 4096 };
+
+static const double Q_REST[FBM_NV] = FBM_Q_REST;
+static const genfn_t TIP = GENFN(tip);
+static genfn_work_mem_t g_sil_work;
+
+typedef struct {
+    double max_deflection[FBM_NB];
+    double max_tip_error;        /* norm of the position error, m */
+    double max_tip_error_axis[3];
+    double final_tip_error;
+    double t_in, t_out;
+    double final_time;
+    unsigned long steps;
+    int breakdown;
+    const char *reason;
+    ctl_health_t health;
+} metrics_t;
+
+static int tip_position(const double q[FBM_NV], double p[3])
+{
+    double R[9];
+    const double *in[1];
+    double *out[2];
+    in[0] = q;
+    out[0] = p;
+    out[1] = R;
+    return genfn_call(&TIP, &g_sil_work, in, 1, out, 2);
+}
+
+static void write_header(FILE *f)
+{
+    int i;
+    fputs("t,mode,status", f);
+    for (i = 0; i < FBM_NV; ++i) fprintf(f, ",q_%d", i);
+    for (i = 0; i < FBM_NV; ++i) fprintf(f, ",v_%d", i);
+    for (i = 0; i < FBM_NA; ++i) fprintf(f, ",tau_%d", i);
+    fputs(",detA", f);
+    for (i = 0; i < 3; ++i) fprintf(f, ",tip_%d", i);
+    for (i = 0; i < 3; ++i) fprintf(f, ",tip_ref_%d", i);
+    for (i = 0; i < FBM_NB; ++i) fprintf(f, ",vdot_b_%d", i);
+    for (i = 0; i < FBM_NMOM; ++i) fprintf(f, ",momentum_%d", i);
+    fputs(",s,health\n", f);
+}
+
+static void write_row(FILE *f, double t, int status, const double q[FBM_NV], const double v[FBM_NV],
+                      const double tau[FBM_NA], const double tip[3], const ctl_telemetry_t *tel)
+{
+    int i;
+    fprintf(f, "%.12g,%d,%d", t, tel->mode, status);
+    for (i = 0; i < FBM_NV; ++i) fprintf(f, ",%.12g", q[i]);
+    for (i = 0; i < FBM_NV; ++i) fprintf(f, ",%.12g", v[i]);
+    for (i = 0; i < FBM_NA; ++i) fprintf(f, ",%.12g", tau[i]);
+    fprintf(f, ",%.12g", tel->det_a);
+    for (i = 0; i < 3; ++i) fprintf(f, ",%.12g", tip[i]);
+    for (i = 0; i < 3; ++i) fprintf(f, ",%.12g", tel->ref[i]);
+    for (i = 0; i < FBM_NB; ++i) fprintf(f, ",%.12g", tel->vdot_b[i]);
+    for (i = 0; i < FBM_NMOM; ++i) fprintf(f, ",%.12g", tel->momentum[i]);
+    fprintf(f, ",%.12g,%u\n", tel->s, tel->health.flags);
+}
+
+static void update_metrics(metrics_t *m, const double q[FBM_NV], const double tip[3],
+                           const ctl_telemetry_t *tel)
+{
+    double norm2 = 0.0;
+    int i;
+    for (i = 0; i < FBM_NB; ++i) {
+        const double d = fabs(q[i] - Q_REST[i]);
+        if (d > m->max_deflection[i]) m->max_deflection[i] = d;
+    }
+    for (i = 0; i < 3; ++i) {
+        const double e = fabs(tip[i] - tel->ref[i]);
+        if (e > m->max_tip_error_axis[i]) m->max_tip_error_axis[i] = e;
+        norm2 += e * e;
+    }
+    if (sqrt(norm2) > m->max_tip_error) m->max_tip_error = sqrt(norm2);
+    m->final_tip_error = sqrt(norm2);
+    m->t_in = tel->t_in;
+    m->t_out = tel->t_out;
+    m->health = tel->health;
+}
+
+static void write_list(FILE *f, const char *key, const double *x, int n)
+{
+    int i;
+    fprintf(f, "  \"%s\": [", key);
+    for (i = 0; i < n; ++i) fprintf(f, "%s%.12g", i ? ", " : "", x[i]);
+    fputs("],\n", f);
+}
+
+static void write_json(FILE *f, const metrics_t *m, const sil_params_t *p, double wall)
+{
+    fputs("{\n", f);
+    fprintf(f, "  \"model\": \"%s\",\n", FBM_MODEL_NAME);
+    fprintf(f, "  \"status\": \"%s\",\n", m->breakdown ? "breakdown" : "completed");
+    fprintf(f, "  \"reason\": \"%s\",\n", m->reason);
+    fprintf(f, "  \"final_time\": %.12g,\n", m->final_time);
+    fprintf(f, "  \"planned_time\": %.12g,\n", p->ctl.duration + p->rest);
+    fprintf(f, "  \"steps\": %lu,\n", m->steps);
+    fprintf(f, "  \"dt\": %.12g,\n", p->ctl.dt);
+    write_list(f, "max_base_deflection", m->max_deflection, FBM_NB);
+    fprintf(f, "  \"max_tip_error\": %.12g,\n", m->max_tip_error);
+    write_list(f, "max_tip_error_axis", m->max_tip_error_axis, 3);
+    fprintf(f, "  \"final_tip_error\": %.12g,\n", m->final_tip_error);
+    fprintf(f, "  \"t_in\": %.12g,\n", m->t_in);
+    fprintf(f, "  \"t_out\": %.12g,\n", m->t_out);
+    fprintf(f, "  \"saturations\": %lu,\n", m->health.saturations);
+    fprintf(f, "  \"input_faults\": %lu,\n", m->health.input_faults);
+    fprintf(f, "  \"output_faults\": %lu,\n", m->health.output_faults);
+    fprintf(f, "  \"mode_switches\": %lu,\n", m->health.mode_switches);
+    fprintf(f, "  \"wall_time\": %.6f\n", wall);
+    fputs("}\n", f);
+}
+
+/* Run the scenario, logging into csv. Fills m. */
+static int run(const sil_params_t *p, FILE *csv, metrics_t *m)
+{
+    double q[FBM_NV], v[FBM_NV], vdot[FBM_NV], tau[FBM_NA], vdot_b_meas[FBM_NB], tip[3];
+    ctl_telemetry_t tel;
+    const double total = p->ctl.duration + p->rest;
+    const unsigned long n_steps = (unsigned long)floor(total / p->ctl.dt + 0.5);
+    unsigned long step, next_report = 0ul;
+    int i;
+    for (i = 0; i < FBM_NV; ++i) {
+        q[i] = Q_REST[i] + (i < FBM_NB ? p->initial_deflection[i] : 0.0);
+        v[i] = 0.0;
+        vdot[i] = 0.0;
+    }
+    if (ctl_init(&p->ctl, q) != CTL_OK || plant_init() != PLANT_OK) {
+        return EXIT_SETUP;
+    }
+    write_header(csv);
+    m->reason = "motion completed";
+    for (step = 0ul; step <= n_steps; ++step) {
+        const double t = (double)step * p->ctl.dt;
+        ctl_status_t cs;
+        plant_status_t ps;
+        for (i = 0; i < FBM_NB; ++i) vdot_b_meas[i] = vdot[i];
+        cs = ctl_step(t, q, v, vdot_b_meas, tau, &tel);
+        if (tip_position(q, tip) != 0) {
+            return EXIT_SETUP;
+        }
+        write_row(csv, t, (int)cs, q, v, tau, tip, &tel);
+        update_metrics(m, q, tip, &tel);
+        m->final_time = t;
+        m->steps = step + 1ul;
+        if (step >= next_report) {
+            printf("progress %.3f\n", (double)step / (double)n_steps);
+            fflush(stdout);
+            next_report += n_steps / 100ul + 1ul;
+        }
+        if (step == n_steps) {
+            break;
+        }
+        ps = plant_rk4(q, v, tau, p->ctl.dt, &p->plant, vdot);
+        if (ps != PLANT_OK) {
+            m->breakdown = 1;
+            m->reason = plant_status_name(ps);
+            m->final_time = t + p->ctl.dt;
+            break;
+        }
+    }
+    (void)ctl_terminate();
+    return EXIT_DONE;
+}
+
+static int finish(FILE *f, const char *partial, const char *final_name)
+{
+    int ok = !ferror(f);
+    ok = (fclose(f) == 0) && ok;
+    if (!ok || rename(partial, final_name) != 0) {
+        remove(partial);
+        fprintf(stderr, "fbm_sil: cannot write %s\n", final_name);
+        return 0;
+    }
+    return 1;
+}
+
+int main(int argc, char **argv)
+{
+    static sil_params_t params;
+    static metrics_t metrics;
+    char err[512], csv_name[PATH_MAX_LEN], csv_part[PATH_MAX_LEN], json_name[PATH_MAX_LEN],
+        json_part[PATH_MAX_LEN];
+    FILE *csv, *json;
+    struct timespec start, end;
+    int rc;
+    if (argc != 3) {
+        fprintf(stderr, "usage: fbm_sil PARAMS OUT_PREFIX   (model %s)\n", FBM_MODEL_NAME);
+        return EXIT_USAGE;
+    }
+    if (sil_params_read(argv[1], &params, err, sizeof err) != 0) {
+        fprintf(stderr, "fbm_sil: %s: %s\n", argv[1], err);
+        return EXIT_USAGE;
+    }
+    if (strlen(argv[2]) + 16 > PATH_MAX_LEN) {
+        fprintf(stderr, "fbm_sil: output prefix too long\n");
+        return EXIT_USAGE;
+    }
+    sprintf(csv_name, "%s.csv", argv[2]);
+    sprintf(csv_part, "%s.csv.partial", argv[2]);
+    sprintf(json_name, "%s.json", argv[2]);
+    sprintf(json_part, "%s.json.partial", argv[2]);
+    csv = fopen(csv_part, "w");
+    if (csv == NULL) {
+        fprintf(stderr, "fbm_sil: cannot open %s for writing\n", csv_part);
+        return EXIT_IO;
+    }
+    clock_gettime(CLOCK_MONOTONIC, &start);
+    rc = run(&params, csv, &metrics);
+    clock_gettime(CLOCK_MONOTONIC, &end);
+    if (rc != EXIT_DONE) {
+        fclose(csv);
+        remove(csv_part);
+        fprintf(stderr, "fbm_sil: the controller or the plant could not be set up\n");
+        return rc;
+    }
+    json = fopen(json_part, "w");
+    if (json == NULL) {
+        fclose(csv);
+        remove(csv_part);
+        fprintf(stderr, "fbm_sil: cannot open %s for writing\n", json_part);
+        return EXIT_IO;
+    }
+    write_json(json, &metrics, &params,
+               (double)(end.tv_sec - start.tv_sec) + 1e-9 * (double)(end.tv_nsec - start.tv_nsec));
+    if (!finish(csv, csv_part, csv_name)) {
+        fclose(json);
+        remove(json_part);
+        return EXIT_IO;
+    }
+    if (!finish(json, json_part, json_name)) {
+        remove(csv_name);
+        return EXIT_IO;
+    }
+    printf("%s %s at t = %.3f s: %s\n", FBM_MODEL_NAME, metrics.breakdown ? "breakdown" : "completed",
+           metrics.final_time, metrics.reason);
+    return EXIT_DONE;
+}
