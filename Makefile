@@ -11,7 +11,7 @@ PY := $(VENV)/bin/python
 FBM := $(VENV)/bin/fbm
 SETUP_STAMP := $(VENV)/.installed
 BRIDGE := build/bridge/pin_casadi_bridge
-MODELS := planar3
+MODELS := planar3 jemrms_sfa
 
 CC ?= cc
 # Generated code: CasADi's own bar, strict C99; -Wno-unused-parameter is the one documented

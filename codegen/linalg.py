@@ -89,6 +89,15 @@ def gram_det(A):
     return signed_det(ca.mtimes(A, A.T))
 
 
+def gram_det_of_rows(J):
+    """``det(J J^T)`` of a full-row-rank wide matrix, from the Givens QR of ``J^T``."""
+    R = _givens_qr(J.T)[0]
+    out = ca.SX(1)
+    for i in range(len(R)):
+        out = out * R[i][i] * R[i][i]
+    return out
+
+
 class MinNormSolver:
     """Minimum-norm solutions ``x = J^+ b`` of a full-row-rank ``J`` (m x n, m <= n), in SX.
 

@@ -12,19 +12,22 @@ BRIDGE_EXE = BUILD_DIR / "bridge" / "pin_casadi_bridge"
 
 
 def relative(path):
-    """Return ``path`` relative to the repository root, as a POSIX string.
+    """Return ``path`` as written into generated files: never absolute.
 
     Parameters
     ----------
     path : str or Path
-        A path inside the repository.
 
     Returns
     -------
     str
-        The path relative to the repository root (no absolute paths in generated files).
+        The path relative to the repository root for a file inside it; for a file elsewhere
+        (a model kept outside the repository) its folder and file name.
     """
-    return Path(path).resolve().relative_to(REPO_ROOT).as_posix()
+    p = Path(path).resolve()
+    if p.is_relative_to(REPO_ROOT):
+        return p.relative_to(REPO_ROOT).as_posix()
+    return f"{p.parent.name}/{p.name}"
 
 
 def model_dir(name):

@@ -61,6 +61,7 @@ class ReferenceLoop:
         self.law = Quintic(0.0, self.p["duration"])
         self.mode = MODES["vs"]
         self.entered = self.inside = self.armed = False
+        self.entries = 0
         self.t_in = self.t_out = -1.0
         self.s = self.s_prev = 0.0
         self.mom_hold = np.zeros(self.model.control.momentum_rows(k))
@@ -89,7 +90,9 @@ class ReferenceLoop:
                      "det_below": det <= p["d_max"], "time": t >= p["t_in"]}[p["enter"]]
             if enter:
                 self.entered = self.inside = True
-                self.t_in, self.mode = t, MODES[p["inside_mode"]]
+                self.t_in = t if self.entries == 0 else self.t_in
+                self.entries += 1
+                self.mode = MODES[p["inside_mode"]]
                 self.armed = det <= p["d_max"]
                 self.mom_hold = np.array(out["momentum"], float)
         elif self.inside:
@@ -101,6 +104,7 @@ class ReferenceLoop:
                 if p["replan"]:
                     self._replan(t)
                 self.mode = MODES["vs"]
+                self.entered = self.entries >= p["max_entries"]
         self.s_prev = self.s
 
     def _replan(self, t):

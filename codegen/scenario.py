@@ -23,7 +23,7 @@ _SCHEMA = {
     "motion": {"duration", "rest", "dt"},
     "gains": {"kp", "kd", "kvs", "kmc"},
     "neighbourhood": {"inside", "enter", "exit", "a_max", "d_max", "t_in", "t_out",
-                      "reparameterize", "replan"},
+                      "reparameterize", "replan", "max_entries"},
     "limits": {"max_deflection", "max_rate", "max_hold_steps", "plant_max_deflection",
                "plant_max_rate"},
     "initial": {"deflection"},
@@ -183,6 +183,7 @@ def load_scenario(ref):
         "plant_max_deflection": _number(li, "limits", "plant_max_deflection", 0.0, strict_low=True),
         "plant_max_rate": _number(li, "limits", "plant_max_rate", 0.0, strict_low=True),
         "initial_deflection": _list(doc["initial"], "initial", "deflection", k),
+        "max_entries": _integer(nb, "neighbourhood", "max_entries", 1, 1_000_000),
     }
     _check_consistency(model, params)
     description = doc["description"]

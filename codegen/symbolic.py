@@ -12,6 +12,11 @@ Conventions (they are also written into every manifest):
   taken along ``v_all`` (exact, by CasADi's forward-mode AD).
 * ``A = [J_e; H_bm]`` (eq. 6); ``detA`` is ``det A`` when ``m + k == n`` and ``det(A A^T)``
   otherwise (eq. 8).
+* ``measures`` are two scale-aware companions of ``det A``: ``hadamard = det A / prod_i |a_i|``
+  (``a_i`` the rows of ``A``; dimensionless, in [-1, 1], blind to the units of each row) and
+  ``authority = det(H_bm P_Je H_bm^T)^(1/2k)`` (the geometric mean of the singular values of
+  ``H_bm P_Je``: the load force the reaction null space can produce per unit null-space
+  acceleration), from ``det(A A^T) = det(J_e J_e^T) det(H_bm P_Je H_bm^T)``.
 * ``L_bm = H_bm qdot`` is the manipulator momentum conjugate to the flexible coordinates (eq. 4);
   its time derivative is the load force ``F_bm = H_bm qddot + Hdot_bm qdot`` (eq. 3).
 * ``fd`` is the forward dynamics of eq. 1: Pinocchio's ABA with the generalised force
@@ -25,7 +30,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .linalg import gram_det, signed_det
+from .linalg import gram_det, gram_det_of_rows, signed_det
 
 
 @dataclass(frozen=True)
@@ -73,6 +78,11 @@ def derive(model, pin_functions):
     J_e = J_rel[list(model.task_rows), :]
     A = ca.vertcat(J_e, H_bm)
     detA = signed_det(A) if A.size1() == A.size2() else gram_det(A)
+    row_norms = ca.SX(1)
+    for i in range(A.size1()):
+        row_norms = row_norms * ca.norm_2(A[i, :])
+    gram_A = detA * detA if A.size1() == A.size2() else detA
+    authority = (gram_A / gram_det_of_rows(J_e)) ** (1.0 / (2 * model.k))
 
     q_b, v_b = q[:k], v[:k]
     spring = -np.diag(model.base_stiffness) @ (q_b - model.q_rest[:k]) - np.diag(model.base_damping) @ v_b
@@ -92,6 +102,9 @@ def derive(model, pin_functions):
              (("Hbmdot_qdot", ca.jtimes(ca.mtimes(H_bm, qdot), q, v)),), "(d/dt H_bm) qdot"),
         Term("A", (("q_all", q),), (("A", A),), "dual task matrix [J_e; H_bm]"),
         Term("detA", (("q_all", q),), (("detA", detA),), "dynamic-singularity measure"),
+        Term("measures", (("q_all", q),),
+             (("detA", detA), ("hadamard", detA / row_norms), ("authority", authority)),
+             "det A and two scale-aware singularity measures"),
         Term("Jcom", (("q_all", q),), (("Jcom", pin_functions["com"](q, v)[2]),),
              "whole-system centre-of-mass Jacobian, world frame"),
         Term("Lbm", (("q_all", q), ("v_all", v)), (("L_bm", ca.mtimes(H_bm, qdot)),),

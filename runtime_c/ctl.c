@@ -30,7 +30,7 @@ typedef struct {
     traj_t traj;
     double gains[FBM_NGAIN];
     int mode;
-    int entered, inside, armed;
+    int entered, inside, armed, entries;
     double t_in, t_out, last_t, s_prev;
     double mom_hold[FBM_NMOM];
     double tau_good[FBM_NA];
@@ -109,7 +109,7 @@ ctl_status_t ctl_init(const ctl_params_t *params, const double q0[FBM_NV])
     pack_gains(params, g_ctl.gains);
     traj_init(&g_ctl.traj, p0, R0, PATH_DIRECTION, FBM_PATH_LENGTH, params->duration);
     g_ctl.mode = CTL_MODE_VS;
-    g_ctl.entered = g_ctl.inside = g_ctl.armed = 0;
+    g_ctl.entered = g_ctl.inside = g_ctl.armed = g_ctl.entries = 0;
     g_ctl.t_in = g_ctl.t_out = -1.0;
     g_ctl.last_t = -INFINITY;
     g_ctl.s_prev = 0.0;
@@ -292,7 +292,8 @@ static void replan_after_exit(double t)
     }
 }
 
-/* Switch modes for the next step from this step's outputs (one step of latency). */
+/* Switch modes for the next step from this step's outputs (one step of latency). t_in is the
+ * first entry, t_out the last exit. */
 static void supervise(double t, const law_out_t *out)
 {
     const ctl_params_t *p = &g_ctl.params;
@@ -300,7 +301,10 @@ static void supervise(double t, const law_out_t *out)
     if (!g_ctl.entered) {
         if (should_enter(t, out)) {
             g_ctl.entered = g_ctl.inside = 1;
-            g_ctl.t_in = t;
+            if (g_ctl.entries == 0) {
+                g_ctl.t_in = t;
+            }
+            g_ctl.entries++;
             g_ctl.mode = p->inside_mode;
             g_ctl.armed = fabs(out->det_a) <= p->d_max;
             for (i = 0; i < FBM_NMOM; ++i) {
@@ -320,6 +324,7 @@ static void supervise(double t, const law_out_t *out)
             }
             g_ctl.mode = CTL_MODE_VS;
             g_ctl.health.mode_switches++;
+            g_ctl.entered = g_ctl.entries >= p->max_entries; /* may enter again */
         }
     }
     g_ctl.s_prev = g_ctl.s;
@@ -348,6 +353,7 @@ static void fill_telemetry(ctl_telemetry_t *tel, int mode)
     tel->s = g_ctl.s;
     tel->t_in = g_ctl.t_in;
     tel->t_out = g_ctl.t_out;
+    tel->entries = g_ctl.entries;
     tel->health = g_ctl.health;
 }
 

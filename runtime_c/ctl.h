@@ -40,6 +40,8 @@ typedef enum {
     CTL_EXIT_DET_ABOVE = 1,      /* |det A| >= d_max, once |det A| has been below d_max inside */
     CTL_EXIT_TIME = 2            /* t >= t_out */
 } ctl_exit_t;
+/* After an exit the neighbourhood may be entered again, up to max_entries times in all; the
+ * MC momentum is sampled anew at every entry. */
 
 /* Health word bits (ctl_health_t.flags): the conditions of the last step. */
 #define CTL_HEALTH_INPUT_FAULT  0x01u
@@ -68,6 +70,7 @@ typedef struct {
     double max_deflection;       /* |q_b - q_rest| accepted as input (m or rad), > 0 */
     double max_rate;             /* |v_all| accepted as input (m/s or rad/s), > 0 */
     int max_hold_steps;          /* faulty steps the last good torque is held, >= 0 */
+    int max_entries;             /* times the neighbourhood may be entered, >= 1 */
 } ctl_params_t;
 
 typedef struct {
@@ -88,7 +91,8 @@ typedef struct {
     double qddot_r[FBM_NA];      /* commanded joint acceleration */
     double ref[FBM_NREF];        /* reference of this step (p_d, R_d, V_d, Vdot_d) */
     double s;                    /* path parameter of this step, [0, 1] */
-    double t_in, t_out;          /* switching times so far, -1 if none */
+    double t_in, t_out;          /* first entry and last exit so far, -1 if none */
+    int entries;                 /* neighbourhood entries so far */
     ctl_health_t health;
 } ctl_telemetry_t;
 

@@ -34,6 +34,7 @@ void ctl_params_default(ctl_params_t *params)
     params->max_deflection = 1.0;
     params->max_rate = 100.0;
     params->max_hold_steps = 10;
+    params->max_entries = 1;
 }
 
 static int is_nonneg(double x) { return isfinite(x) && x >= 0.0; }
@@ -88,6 +89,8 @@ ctl_status_t ctl_params_check(const ctl_params_t *p, const char **what)
         bad = "max_deflection and max_rate must be > 0";
     } else if (p->max_hold_steps < 0 || p->max_hold_steps > 1000000) {
         bad = "max_hold_steps must be in [0, 1000000]";
+    } else if (p->max_entries < 1 || p->max_entries > 1000000) {
+        bad = "max_entries must be in [1, 1000000]";
     }
     if (what != NULL) {
         *what = bad;

@@ -301,7 +301,7 @@ typedef enum {
     K_MODEL = 0, K_DT, K_DURATION, K_REST, K_KP, K_KD, K_KVS, K_KMC, K_INSIDE_MODE, K_ENTER,
     K_EXIT, K_A_MAX, K_D_MAX, K_T_IN, K_T_OUT, K_REPARAMETERIZE, K_REPLAN, K_MAX_DEFLECTION,
     K_MAX_RATE, K_MAX_HOLD_STEPS, K_PLANT_MAX_DEFLECTION, K_PLANT_MAX_RATE,
-    K_INITIAL_DEFLECTION, K_COUNT
+    K_INITIAL_DEFLECTION, K_MAX_ENTRIES, K_COUNT
 } key_id_t;
 
 typedef enum { T_NAME, T_REAL, T_INT, T_ENUM } key_type_t;
@@ -364,6 +364,7 @@ static const key_def_t KEYS[] = {
     REAL("plant_max_rate", 1u, B_EXCL, 0.0, B_NONE, 0.0, "> 0"),
     REAL("initial_deflection", (size_t)FBM_NB, B_NONE, 0.0, B_NONE, 0.0,
          "with |x| < plant_max_deflection"), /* checked after all keys */
+    INT("max_entries", 1, 1000000, "in [1, 1000000]"),
 };
 
 #undef REAL
@@ -409,6 +410,7 @@ static int *int_target(sil_params_t *p, key_id_t id)
     case K_REPARAMETERIZE: return &p->ctl.reparameterize;
     case K_REPLAN: return &p->ctl.replan;
     case K_MAX_HOLD_STEPS: return &p->ctl.max_hold_steps;
+    case K_MAX_ENTRIES: return &p->ctl.max_entries;
     default: return NULL;
     }
 }

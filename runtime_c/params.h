@@ -26,6 +26,7 @@
  *   plant_max_deflection  > 0, breakdown bound of the simulated plant
  *   plant_max_rate        > 0, breakdown bound of the simulated plant
  *   initial_deflection    FBM_NB numbers, q_b - q_rest at t = 0, each |.| < plant_max_deflection
+ *   max_entries           integer in [1, 1000000], times the neighbourhood may be entered
  *
  * Details of the syntax (as implemented by params.c):
  *   - Keys are case-sensitive and may appear in any order. Spaces and tabs around the key, the

@@ -32,6 +32,7 @@ typedef struct {
     double max_tip_error_axis[3];
     double final_tip_error;
     double t_in, t_out;
+    int entries;
     double final_time;
     unsigned long steps;
     int breakdown;
@@ -99,6 +100,7 @@ static void update_metrics(metrics_t *m, const double q[FBM_NV], const double ti
     m->final_tip_error = sqrt(norm2);
     m->t_in = tel->t_in;
     m->t_out = tel->t_out;
+    m->entries = tel->entries;
     m->health = tel->health;
 }
 
@@ -126,6 +128,7 @@ static void write_json(FILE *f, const metrics_t *m, const sil_params_t *p, doubl
     fprintf(f, "  \"final_tip_error\": %.12g,\n", m->final_tip_error);
     fprintf(f, "  \"t_in\": %.12g,\n", m->t_in);
     fprintf(f, "  \"t_out\": %.12g,\n", m->t_out);
+    fprintf(f, "  \"entries\": %d,\n", m->entries);
     fprintf(f, "  \"saturations\": %lu,\n", m->health.saturations);
     fprintf(f, "  \"input_faults\": %lu,\n", m->health.input_faults);
     fprintf(f, "  \"output_faults\": %lu,\n", m->health.output_faults);

@@ -6,13 +6,18 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+import fixture_models
 from codegen.bridge import pinocchio_functions
 from codegen.compiled import load_compiled
 from codegen.control import derive_control, input_layout
+from codegen.generate import generate
 from codegen.model import load_model
+from codegen.paths import REPO_ROOT, generated_dir
 from codegen.symbolic import derive
 
-SHIPPED_MODELS = ["planar3"]
+SHIPPED_MODELS = ["planar3", "jemrms_sfa"]
+#: Every model the generic tests run on: the shipped ones and a fixture kept outside models/.
+ALL_MODELS = SHIPPED_MODELS + [fixture_models.NAME]
 N_STATES = 128
 
 
@@ -40,9 +45,29 @@ def random_states(model, count=N_STATES, seed=0):
     return states
 
 
-@pytest.fixture(scope="session", params=SHIPPED_MODELS)
+@pytest.fixture(scope="session")
+def fixture_build(tmp_path_factory):
+    """The fixture model written, generated and compiled in a temporary folder."""
+    root = tmp_path_factory.mktemp(fixture_models.NAME)
+    model_file = fixture_models.write_fixture(root / "model")
+    folder = generate(model_file, destination=root / "generated")
+    library = fixture_models.compile_shared(folder, root / "lib" / f"lib{fixture_models.NAME}.so")
+    return model_file, folder, library
+
+
+@pytest.fixture(scope="session", params=ALL_MODELS)
 def model(request):
+    if request.param == fixture_models.NAME:
+        return load_model(request.getfixturevalue("fixture_build")[0])
     return load_model(request.param)
+
+
+@pytest.fixture(scope="session")
+def generated_files(model, request):
+    """(folder of the generated C, built shared library) of the model under test."""
+    if model.name == fixture_models.NAME:
+        return request.getfixturevalue("fixture_build")[1:]
+    return generated_dir(model.name), REPO_ROOT / "build" / model.name / f"lib{model.name}.so"
 
 
 @pytest.fixture(scope="session")
@@ -75,8 +100,8 @@ def random_control_inputs(model, count=N_STATES, seed=1):
 
 
 @pytest.fixture(scope="session")
-def compiled(model):
-    return load_compiled(model.name)
+def compiled(model, generated_files):
+    return load_compiled(model.name, *generated_files)
 
 
 class NumericReference:

@@ -21,14 +21,35 @@ def reference(model):
     return ReferenceController(model)
 
 
+def _nullspace_condition(reference, q):
+    """Condition number of ``H_bm P_Je H_bm^T``, what VS inverts (k x k)."""
+    k = reference.model.k
+    M = reference._mass(q)
+    J_w, _, R_b, _, _ = reference._kinematics(q, np.zeros(reference.model.nv))
+    J = np.vstack([R_b.T @ J_w[:3, k:], R_b.T @ J_w[3:, k:]])[list(reference.model.task_rows)]
+    H = M[:k, k:]
+    P = np.eye(reference.model.n) - np.linalg.pinv(J) @ J
+    return np.linalg.cond(H @ P @ H.T)
+
+
 @pytest.mark.parametrize("mode", MODES)
 def test_generated_law_matches_the_reference(model, compiled, reference, mode):
-    for inputs in random_control_inputs(model, 100):
+    # VS inverts H_bm P H_bm^T, whose condition number grows without bound at the dynamic
+    # singularity and amplifies rounding in both implementations alike: VS is compared away
+    # from it (condition below 1e5), the other modes everywhere; 100 states each.
+    compared = 0
+    for inputs in random_control_inputs(model, 200):
+        if compared == 100:
+            break
+        if mode == "vs" and _nullspace_condition(reference, inputs["q_all"]) > 1e5:
+            continue
+        compared += 1
         got = _call(compiled[f"ctrl_{mode}"], inputs)
         want = reference.evaluate(mode, inputs["q_all"], inputs["v_all"], inputs["ref"],
                                   inputs["mom_hold"], inputs["gains"], inputs["vdot_b_meas"])
         for name, _ in output_layout(model):
             assert_rel(got[name], np.atleast_1d(want[name]), 1e-10, f"ctrl_{mode} {name}")
+    assert compared == 100
 
 
 @pytest.mark.parametrize("mode", MODES)

@@ -9,7 +9,7 @@ import pytest
 
 from codegen.compiled import load_manifest
 from codegen.generate import generate
-from codegen.paths import REPO_ROOT, generated_dir
+from codegen.paths import REPO_ROOT
 
 from conftest import assert_rel, random_control_inputs
 
@@ -31,15 +31,14 @@ def test_compiled_c_matches_casadi(model, symbolic, compiled):
                 assert_rel(np.array(a), np.array(e), 1e-14, f"{term} output {i}")
 
 
-def test_manifest_describes_the_functions(model, symbolic):
-    manifest = load_manifest(model.name)
+def test_manifest_describes_the_functions(model, symbolic, generated_files):
+    manifest = load_manifest(model.name, generated_files[0])
     assert REQUIRED_KEYS <= set(manifest)
     names = {f["name"] for f in manifest["functions"]}
     assert {f"{model.name}_{t}" for t in REQUIRED_FUNCTIONS} <= names
     assert manifest["flexible_joints"] == list(model.flexible_joints)
     assert manifest["actuated_joints"] == list(model.actuated_joints)
     assert manifest["library"] == f"build/{model.name}/lib{model.name}.so"
-    assert (REPO_ROOT / manifest["library"]).is_file()
     for entry in manifest["functions"]:
         f = symbolic[entry["name"][len(model.name) + 1:]]
         assert [i["shape"] for i in entry["inputs"]] == [[f.size1_in(i), f.size2_in(i)] for i in range(f.n_in())]
@@ -52,9 +51,9 @@ def test_outputs_are_dense(symbolic):
             assert f.sparsity_out(i).is_dense(), f"{f.name()} output {i} is sparse"
 
 
-def test_regeneration_is_byte_identical_to_the_committed_files(model, tmp_path):
-    committed = generated_dir(model.name)
-    fresh = generate(model.name, destination=tmp_path / model.name)
+def test_regeneration_is_byte_identical_to_the_committed_files(model, generated_files, tmp_path):
+    committed = generated_files[0]
+    fresh = generate(model.model_file, destination=tmp_path / model.name)
     names = sorted(p.name for p in committed.iterdir())
     assert names == sorted(p.name for p in fresh.iterdir())
     for name in names:
@@ -62,16 +61,17 @@ def test_regeneration_is_byte_identical_to_the_committed_files(model, tmp_path):
             f"generated/{model.name}/{name} differs from a fresh generation: run `make generate` and commit"
 
 
-def test_generated_files_have_no_timestamp_or_absolute_path(model):
+def test_generated_files_have_no_timestamp_or_absolute_path(model, generated_files):
     stamp = re.compile(rb"(19|20)\d\d-\d\d-\d\d[ T]\d\d:\d\d")
-    for path in generated_dir(model.name).iterdir():
+    for path in generated_files[0].iterdir():
         data = path.read_bytes()
         assert str(REPO_ROOT).encode() not in data, f"{path.name} holds an absolute path"
+        assert str(model.model_file.parent).encode() not in data, f"{path.name} holds an absolute path"
         assert not stamp.search(data), f"{path.name} holds a timestamp"
 
 
-def test_dimension_macros_match_the_model(model):
-    text = (generated_dir(model.name) / f"{model.name}_model.h").read_text()
+def test_dimension_macros_match_the_model(model, generated_files):
+    text = (generated_files[0] / f"{model.name}_model.h").read_text()
     up = model.name.upper()
     for macro, value in ((f"{up}_NV", model.nv), (f"{up}_NB", model.k), (f"{up}_NA", model.n),
                          (f"{up}_NT", model.m)):

@@ -133,13 +133,54 @@ def test_momentum_derivative_equals_load_force(model, symbolic):
 
 
 def test_momentum_is_the_centre_of_mass_momentum_for_a_translating_base(model, symbolic, numeric):
-    # For prismatic base joints at the root, (M v)_i = m_t a_i . vcom, so
-    # L_bm = m_t Jcom[:, :k]^T vcom - H_b v_b: the manipulator's share of the momentum (eq. 4).
+    # For a prismatic joint i at the root, (M v)_i = a_i . P_i with a_i its axis and P_i the linear
+    # momentum of the bodies it moves (Pinocchio's subtree centre of mass), so
+    # L_bm = (a_i . P_i)_i - H_b v_b: the manipulator's share of the momentum (eq. 4).
     if any(kind != "prismatic" for kind in model.joint_kinds[: model.k]):
         pytest.skip(f"{model.name} has a revolute base joint")
-    mass = pin.computeTotalMass(model.pin_model)
+    pm, data, k = model.pin_model, numeric.data, model.k
     for q, v, _ in random_states(model):
-        pin.centerOfMass(model.pin_model, numeric.data, q, v)
-        vcom = numeric.data.vcom[0]
-        expected = mass * numeric.Jcom(q)[:, : model.k].T @ vcom - numeric.mass(q)[: model.k, : model.k] @ v[: model.k]
-        assert_rel(_eval(symbolic["Lbm"], q, v).ravel(), expected, 1e-11, "L_bm vs m_t vcom")
+        share = []
+        for i, name in enumerate(model.flexible_joints):
+            jid = pm.getJointId(name)
+            J_sub = pin.jacobianSubtreeCenterOfMass(pm, data, q, jid)
+            share.append(J_sub[:, i] @ (data.mass[jid] * J_sub @ v))
+        expected = np.array(share) - numeric.mass(q)[:k, :k] @ v[:k]
+        assert_rel(_eval(symbolic["Lbm"], q, v).ravel(), expected, 1e-11, "L_bm vs subtree momentum")
+
+
+def test_scale_aware_measures(model, symbolic, numeric):
+    k = model.k
+    for q, _, _ in random_states(model, 32):
+        A, J, H = numeric.A(q), numeric.Je(q), numeric.Hbm(q)
+        detA, hadamard, authority = (float(x) for x in symbolic["measures"](q))
+        det = np.linalg.det(A) if A.shape[0] == A.shape[1] else np.linalg.det(A @ A.T)
+        assert_rel(detA, det, 1e-9, "measures.detA")
+        assert_rel(hadamard, det / np.prod(np.linalg.norm(A, axis=1)), 1e-9, "hadamard")
+        P = np.eye(model.n) - np.linalg.pinv(J) @ J
+        assert_rel(authority, np.linalg.det(H @ P @ H.T) ** (1 / (2 * k)), 1e-8, "authority")
+        assert abs(hadamard) <= 1.0
+
+
+def test_det_a_sign_is_right_across_a_sign_change(model, symbolic, numeric):
+    # Find a sign change of numpy's det A on a segment between two random postures, then check
+    # the generated measure's sign on a fine grid across it.
+    rng = np.random.default_rng(11)
+    for _ in range(50):
+        (qa, _, _), (qb, _, _) = random_states(model, 2, int(rng.integers(1 << 30)))
+        grid = np.linspace(0.0, 1.0, 201)
+        dets = np.array([np.linalg.det(numeric.A(qa + u * (qb - qa))) for u in grid])
+        change = np.flatnonzero(np.sign(dets[:-1]) != np.sign(dets[1:]))
+        if model.m + model.k == model.n and len(change):
+            break
+    else:
+        pytest.skip("no sign change found (det(A A^T) is not signed)")
+    lo, hi = grid[change[0]], grid[change[0] + 1]
+    scale = np.abs(dets).max()
+    for u in np.linspace(lo - 0.01, hi + 0.01, 101):
+        q = qa + u * (qb - qa)
+        expected = np.linalg.det(numeric.A(q))
+        got = float(symbolic["detA"](q))
+        if abs(expected) > 1e-10 * scale:
+            assert np.sign(got) == np.sign(expected), f"sign of det A wrong at u = {u}"
+        assert abs(got - expected) <= 1e-9 * scale

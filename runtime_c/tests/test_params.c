@@ -41,14 +41,15 @@ static int same(double a, double b) { return !(a < b) && !(a > b); }
 enum {
     K_MODEL, K_DT, K_DURATION, K_REST, K_KP, K_KD, K_KVS, K_KMC, K_INSIDE_MODE, K_ENTER, K_EXIT,
     K_A_MAX, K_D_MAX, K_T_IN, K_T_OUT, K_REPARAMETERIZE, K_REPLAN, K_MAX_DEFLECTION, K_MAX_RATE,
-    K_MAX_HOLD_STEPS, K_PLANT_MAX_DEFLECTION, K_PLANT_MAX_RATE, K_INITIAL_DEFLECTION, NKEYS
+    K_MAX_HOLD_STEPS, K_PLANT_MAX_DEFLECTION, K_PLANT_MAX_RATE, K_INITIAL_DEFLECTION, K_MAX_ENTRIES,
+    NKEYS
 };
 
 /* In the order of params.h. */
 static const char *const KEY_NAMES[NKEYS] = {
     "model", "dt", "duration", "rest", "kp", "kd", "kvs", "kmc", "inside_mode", "enter", "exit",
     "a_max", "d_max", "t_in", "t_out", "reparameterize", "replan", "max_deflection", "max_rate",
-    "max_hold_steps", "plant_max_deflection", "plant_max_rate", "initial_deflection"};
+    "max_hold_steps", "plant_max_deflection", "plant_max_rate", "initial_deflection", "max_entries"};
 
 static char g_value[NKEYS][256];
 
@@ -98,6 +99,7 @@ static void init_valid(void)
     (void)snprintf(g_value[K_PLANT_MAX_DEFLECTION], sizeof g_value[0], "0.5");
     (void)snprintf(g_value[K_PLANT_MAX_RATE], sizeof g_value[0], "50");
     list_text(g_value[K_INITIAL_DEFLECTION], sizeof g_value[0], FBM_NB, defl_at);
+    (void)snprintf(g_value[K_MAX_ENTRIES], sizeof g_value[0], "3");
 }
 
 typedef struct {
@@ -898,9 +900,9 @@ static void test_ranges(void)
 
 static void test_model(void)
 {
-    size_t len = with_value(g_text, sizeof g_text, K_MODEL, "jemrms_sfa");
+    size_t len = with_value(g_text, sizeof g_text, K_MODEL, "another_model");
     char want[160];
-    (void)snprintf(want, sizeof want, "line %lu: this binary is built for model '%s', the file is for 'jemrms_sfa'",
+    (void)snprintf(want, sizeof want, "line %lu: this binary is built for model '%s', the file is for 'another_model'",
                    (unsigned long)line_of(g_text, len, "model", 1), FBM_MODEL_NAME);
     (void)expect_fail("model mismatch", g_text, len, want);
     len = with_value(g_text, sizeof g_text, K_MODEL, FBM_MODEL_NAME "x");
@@ -912,11 +914,11 @@ static void test_model(void)
         (void)snprintf(bad_list, sizeof bad_list, "%s", ones(FBM_NB + 3));
         r.repl = K_KVS;
         r.value = bad_list;
-        r.extra = "model = jemrms_sfa";
+        r.extra = "model = another_model";
         r.skip = K_MODEL;
         len = render(g_text, sizeof g_text, &r);
         (void)expect_fail("model mismatch reported before the wrong counts it causes", g_text, len,
-                          "the file is for 'jemrms_sfa'");
+                          "the file is for 'another_model'");
     }
 }
 
