@@ -34,8 +34,12 @@ STATIC_LIBS := $(foreach m,$(MODELS),build/$(m)/lib$(m).a)
 SIL_EXES := $(foreach m,$(MODELS),build/$(m)/fbm_sil)
 CTEST_EXES := $(foreach m,$(MODELS),$(foreach t,$(CTESTS),build/$(m)/tests/$(t)))
 MANIFESTS := $(foreach m,$(MODELS),generated/$(m)/manifest.json)
+# The paper's six simulations (the report reads their logs).
+PAPER_SCENARIOS := planar3/slow_vs planar3/slow_vs_off planar3/fast_vs_off planar3/fast_mc \
+	jemrms_sfa/sim_a jemrms_sfa/sim_b
+PAPER_LOGS := $(PAPER_SCENARIOS:%=out/%.json)
 
-.PHONY: setup generate runtime ctests test demo clean help path-scan sim
+.PHONY: setup generate runtime ctests test demo clean help path-scan sim simulate report
 
 help:
 	@echo "make setup     venv, Python packages, the Pinocchio-CasADi bridge (once)"
@@ -43,7 +47,9 @@ help:
 	@echo "make runtime   libraries of the generated code, the C runtime and fbm_sil into build/"
 	@echo "make sim SCENARIO=<model>/<name>   run one scenario, logs in out/<model>/"
 	@echo "make test      everything above, then the test suite"
-	@echo "make demo      everything above, then the path scans (default target)"
+	@echo "make simulate  the paper's six scenarios (logs in out/)"
+	@echo "make report    figures and out/report.html from those logs"
+	@echo "make demo      set-up, generation, build, the six runs, figures, report (default target)"
 
 setup: $(SETUP_STAMP) $(BRIDGE)
 
@@ -95,8 +101,21 @@ build/$(1)/tests/%: runtime_c/tests/%.c $(addprefix runtime_c/,$(RUNTIME_LIB_SRC
 endef
 $(foreach m,$(MODELS),$(eval $(call model_rules,$(m))))
 
+# One log per scenario, rerun when its scenario file, the model's runtime or the model changes.
+define scenario_rule
+out/$(1).json: models/$(dir $(1))scenarios/$(notdir $(1)).toml build/$(dir $(1))fbm_sil
+	$(FBM) simulate $(1)
+endef
+$(foreach s,$(PAPER_SCENARIOS),$(eval $(call scenario_rule,$(s))))
+
 path-scan: runtime
 	@for m in $(MODELS); do echo "== det A along the path of $$m"; $(FBM) path-scan $$m; done
+
+simulate: $(PAPER_LOGS)
+
+report: $(PAPER_LOGS)
+	@echo "== report: figures and out/report.html"
+	$(FBM) report
 
 sim: runtime
 	@test -n "$(SCENARIO)" || { echo "usage: make sim SCENARIO=<model>/<name>"; exit 2; }
@@ -107,8 +126,8 @@ ctests: $(CTEST_EXES)
 test: runtime ctests
 	$(PY) -m pytest
 
-demo: runtime path-scan
-	@echo "== demo done (the scenarios, figures and report are not built yet)"
+demo: runtime report
+	@echo "== demo done: open out/report.html"
 
 clean:
 	rm -rf build out

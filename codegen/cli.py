@@ -1,4 +1,4 @@
-"""The ``fbm`` command line: build the bridge, generate C, scan a path, simulate scenarios."""
+"""The ``fbm`` command line: build the bridge, generate C, scan a path, simulate, report."""
 
 from __future__ import annotations
 
@@ -6,6 +6,9 @@ import argparse
 import sys
 
 from .errors import BridgeError, ModelError
+from .paths import OUT_DIR
+
+OUT_ANALYSIS = OUT_DIR / "analysis" / "analysis.html"
 
 
 def _cmd_build_bridge(args):
@@ -45,6 +48,18 @@ def _cmd_simulate(args):
         print(summary_table(ref, metrics), flush=True)
 
 
+def _cmd_report(args):
+    from .paths import relative
+    from .report import write_report
+
+    path, results = write_report(analysis=OUT_ANALYSIS)
+    width = max(len(o.key) for o in results)
+    for o in results:
+        print(f"  {'pass' if o.passed else 'FAIL'}  {o.key.ljust(width)}  {o.measured}")
+    print(f"{sum(o.passed for o in results)} of {len(results)} outcomes of the paper reproduced")
+    print(f"report: {relative(path)}")
+
+
 def build_parser():
     """The argument parser of ``fbm`` (its ``--help`` is the reference of the command line)."""
     parser = argparse.ArgumentParser(
@@ -70,6 +85,9 @@ def build_parser():
                    help="<model>/<name> (models/<model>/scenarios/<name>.toml), or <model> for all")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(run=_cmd_simulate)
+
+    p = sub.add_parser("report", help="figures and out/report.html from the logs of the six scenarios")
+    p.set_defaults(run=_cmd_report)
     return parser
 
 

@@ -46,6 +46,19 @@ def random_states(model, count=N_STATES, seed=0):
 
 
 @pytest.fixture(scope="session")
+def scenario_out(tmp_path_factory):
+    """Every shipped scenario run once by the C runtime; the folder of their logs."""
+    from codegen.scenario import list_scenarios
+    from codegen.simulate import run_scenario
+
+    out = tmp_path_factory.mktemp("out")
+    for name in SHIPPED_MODELS:
+        for ref in list_scenarios(name):
+            run_scenario(ref, out_dir=out, progress=False)
+    return out
+
+
+@pytest.fixture(scope="session")
 def fixture_build(tmp_path_factory):
     """The fixture model written, generated and compiled in a temporary folder."""
     root = tmp_path_factory.mktemp(fixture_models.NAME)

@@ -13,7 +13,6 @@ from codegen.paths import BUILD_DIR
 from codegen.reference import ReferenceController
 from codegen.reference_sim import ReferenceLoop
 from codegen.scenario import list_scenarios, load_scenario
-from codegen.simulate import run_scenario
 
 from conftest import SHIPPED_MODELS
 
@@ -40,9 +39,10 @@ def _columns(log, prefix, n):
 
 
 @pytest.fixture(scope="module")
-def runs(tmp_path_factory):
-    out = tmp_path_factory.mktemp("out")
-    return {ref: run_scenario(ref, out_dir=out, progress=False) for ref in SCENARIOS}
+def runs(scenario_out):
+    return {ref: json.loads((scenario_out / f"{ref}.json").read_text())
+            | {"log": str(scenario_out / f"{ref}.csv"), "metrics_file": str(scenario_out / f"{ref}.json")}
+            for ref in SCENARIOS}
 
 
 @pytest.mark.parametrize("ref", SCENARIOS)

@@ -1,0 +1,161 @@
+"""The paper's six simulations as measured outcomes: each check reads the logs of the runs.
+
+The measures (also in docs/outcomes.md):
+
+* base deflection: the peak of ``|q_b - q_rest|`` over the logged run (for JEMRMS over the three
+  macro joints, in a time window where stated);
+* tip error in y: the peak of ``|tip_1 - tip_ref_1|``;
+* smoothness: the peak step-to-step change of the joint rates, divided by the step (the largest
+  joint acceleration actually applied, rad/s^2) and of the torques (N m per step); a run is
+  smoother when both are smaller;
+* momentum hold: the largest ``|p(t) - p_held|`` over the MC window divided by ``|p_held|``,
+  with ``p_held`` the momentum logged at the entry step (the sample held, eq. 24).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .model import load_model
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """One reproduced (or not) outcome of the paper."""
+
+    key: str
+    scenarios: tuple
+    paper: str
+    measured: str
+    passed: bool
+
+
+def peak_deflection(run, model, window=None):
+    """Peak ``|q_b - q_rest|`` over the run (or over ``window = (t0, t1)``)."""
+    q_b = run.stack("q")[:, : model.k] - model.q_rest[: model.k]
+    keep = np.ones(len(run.t), bool) if window is None else (run.t >= window[0]) & (run.t <= window[1])
+    return float(np.abs(q_b[keep]).max()) if keep.any() else float("nan")  # nan: the run ended before
+
+
+def peak_tip_error(run, axis):
+    """Peak ``|tip - tip_ref|`` along one world axis (m)."""
+    return float(np.abs(run[f"tip_{axis}"] - run[f"tip_ref_{axis}"]).max())
+
+
+def smoothness(run, model):
+    """(peak joint acceleration applied, rad/s^2; peak torque change per step, N m)."""
+    dt = run.metrics["dt"]
+    rates = run.stack("v")[:, model.k:]
+    torques = run.stack("tau")
+    return (float(np.abs(np.diff(rates, axis=0)).max() / dt), float(np.abs(np.diff(torques, axis=0)).max()))
+
+
+def det_sign_changes(run):
+    """Number of sign changes of the logged det A."""
+    d = run["detA"][np.isfinite(run["detA"])]
+    return int(np.count_nonzero(np.sign(d[:-1]) * np.sign(d[1:]) < 0))
+
+
+def momentum_hold(run):
+    """Largest relative drift of the held momentum over the MC steps of a run."""
+    mode = run["mode"]
+    inside = np.flatnonzero(mode == 2)
+    if len(inside) == 0:
+        return float("inf")
+    p = run.stack("momentum")
+    held = p[inside[0] - 1]
+    return float(np.linalg.norm(p[inside] - held, axis=1).max() / np.linalg.norm(held))
+
+
+def _completed(run):
+    return run.metrics["status"] == "completed"
+
+
+def planar_slow(vs, vs_off):
+    model = load_model("planar3")
+    ratio = peak_deflection(vs, model) / peak_deflection(vs_off, model)
+    crossings = det_sign_changes(vs_off)
+    return [
+        Outcome("slow_deflection", (vs.ref, vs_off.ref),
+                "VS kept on near the singularity makes the base vibrate strongly (Fig. 5); "
+                "with VS off it barely deflects (Fig. 6): peak deflection ratio >= 3",
+                f"{peak_deflection(vs, model) * 1e3:.3g} mm / {peak_deflection(vs_off, model) * 1e3:.3g} mm "
+                f"= {ratio:.3g}", ratio >= 3.0),
+        Outcome("slow_crossing", (vs_off.ref,),
+                "with VS off the singularity is crossed (det A changes sign) and the motion completes",
+                f"{crossings} sign change(s) of det A; {vs_off.metrics['status']} at "
+                f"{vs_off.metrics['final_time']:.3f} s", crossings >= 1 and _completed(vs_off)),
+    ]
+
+
+def planar_fast(vs_off, mc):
+    model = load_model("planar3")
+    d_off, d_mc = peak_deflection(vs_off, model), peak_deflection(mc, model)
+    e_off, e_mc = peak_tip_error(vs_off, 1), peak_tip_error(mc, 1)
+    (a_off, t_off), (a_mc, t_mc) = smoothness(vs_off, model), smoothness(mc, model)
+    return [
+        Outcome("fast_deflection", (vs_off.ref, mc.ref),
+                "without MC the base deflects significantly (Fig. 7), with MC little (Fig. 8): "
+                "peak deflection ratio >= 3",
+                f"{d_off * 1e3:.3g} mm / {d_mc * 1e3:.3g} mm = {d_off / d_mc:.3g}", d_off >= 3.0 * d_mc),
+        Outcome("fast_tracking", (vs_off.ref, mc.ref),
+                "the tip error in y is comparable with and without MC: peak with MC <= 2 x without",
+                f"{e_mc * 1e3:.3g} mm with MC, {e_off * 1e3:.3g} mm without", e_mc <= 2.0 * e_off),
+        Outcome("fast_smoothness", (vs_off.ref, mc.ref),
+                "joint rates and torques are smoother with MC (Fig. 8 (d) vs Fig. 7 (d)): peak joint "
+                "acceleration and peak torque step both smaller",
+                f"{a_mc:.3g} vs {a_off:.3g} rad/s^2; {t_mc:.3g} vs {t_off:.3g} N m per step",
+                a_mc < a_off and t_mc < t_off),
+        Outcome("fast_completes", (mc.ref,), "with MC the motion completes",
+                f"{mc.metrics['status']} at {mc.metrics['final_time']:.3f} s", _completed(mc)),
+    ]
+
+
+def jemrms_sim_a(run):
+    t = run.metrics["final_time"]
+    return [Outcome("sim_a_breakdown", (run.ref,),
+                    "Sim. A (VS stopped near the singularity) breaks down, between about 11 s and 15 s "
+                    "in the paper: detected and reported between 9 s and 20 s",
+                    f"{run.metrics['status']} at {t:.3f} s ({run.metrics['reason']})",
+                    run.metrics["status"] == "breakdown" and 9.0 <= t <= 20.0)]
+
+
+def jemrms_sim_b(run):
+    model = load_model("jemrms_sfa")
+    drift = momentum_hold(run)
+    late = peak_deflection(run, model, (35.0, 40.0))
+    middle = peak_deflection(run, model, (15.0, 20.0))
+    final = run.metrics["final_tip_error"]
+    return [
+        Outcome("sim_b_completes", (run.ref,), "Sim. B (MC from 8 s to 15 s) is stable to the end (40 s)",
+                f"{run.metrics['status']} at {run.metrics['final_time']:.3f} s",
+                _completed(run) and run.metrics["final_time"] >= 40.0 - 1e-9),
+        Outcome("sim_b_momentum", (run.ref,),
+                "MC holds the mini part's momentum (y, z) constant: within 1 % of the held value",
+                f"largest drift {100 * drift:.3g} %", drift <= 0.01),
+        Outcome("sim_b_tip", (run.ref,), "the tip reaches the goal: final position error below 1 mm",
+                f"{final * 1e3:.3g} mm", final < 1e-3),
+        Outcome("sim_b_decay", (run.ref,),
+                "VS after 15 s drives the deflection towards zero: peak macro deflection over the last "
+                "5 s smaller than over 15-20 s",
+                f"{np.degrees(late):.3g} deg (35-40 s) vs {np.degrees(middle):.3g} deg (15-20 s)", late < middle),
+    ]
+
+
+#: The paper's comparisons: the scenarios each needs and the function that checks them.
+CHECKS = (
+    (("planar3/slow_vs", "planar3/slow_vs_off"), planar_slow),
+    (("planar3/fast_vs_off", "planar3/fast_mc"), planar_fast),
+    (("jemrms_sfa/sim_a",), jemrms_sim_a),
+    (("jemrms_sfa/sim_b",), jemrms_sim_b),
+)
+
+
+def evaluate(runs):
+    """Every outcome, from a dict of :class:`codegen.logs.Run` keyed by scenario."""
+    out = []
+    for refs, check in CHECKS:
+        out += check(*(runs[r] for r in refs))
+    return out

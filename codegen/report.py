@@ -1,0 +1,122 @@
+"""The report a reader opens first: ``out/report.html``, figures beside it in ``out/figures/``."""
+
+from __future__ import annotations
+
+import html
+from pathlib import Path
+
+import casadi as ca
+import pinocchio as pin
+
+from . import __version__, figures, outcomes
+from .logs import load_run
+from .paths import OUT_DIR, relative
+from .scenario import load_scenario
+
+#: The paper's six simulations, grouped as the paper compares them.
+COMPARISONS = (
+    ("Slow motion: VS kept on (Fig. 5) vs VS off near the singularity (Fig. 6)",
+     ("planar3/slow_vs", "planar3/slow_vs_off"), "planar", "fig_planar_slow"),
+    ("Fast motion: VS off (Fig. 7) vs momentum conservation (Fig. 8) near the singularity",
+     ("planar3/fast_vs_off", "planar3/fast_mc"), "planar", "fig_planar_fast"),
+    ("JEMRMS/SFA: Sim. A (VS stopped near the singularity) vs Sim. B (MC from 8 s to 15 s), Fig. 11",
+     ("jemrms_sfa/sim_a", "jemrms_sfa/sim_b"), "jemrms", "fig_jemrms"),
+)
+SCENARIOS = tuple(ref for _, refs, _, _ in COMPARISONS for ref in refs)
+SNAPSHOT_TIMES = (0.0, 2.0, 4.0, 6.0, 8.0)
+
+_CSS = """body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}
+table{border-collapse:collapse;margin:0.5em 0}td,th{border:1px solid #bbb;padding:3px 8px;font-size:90%}
+th{background:#eee}.pass{color:#070;font-weight:bold}.fail{color:#b00;font-weight:bold}
+img{max-width:100%}code{background:#f4f4f4}"""
+
+
+def _figure(kind, runs, title):
+    if kind == "planar":
+        return figures.planar_comparison(runs, title)
+    return figures.jemrms_comparison(runs, load_scenario(runs[0].ref).params["d_max"], title)
+
+
+def make_figures(runs, out_dir=OUT_DIR):
+    """Draw every figure of the report; return {name: PNG path}."""
+    folder = Path(out_dir) / "figures"
+    made = {}
+    for title, refs, kind, name in COMPARISONS:
+        made[name] = figures.save(_figure(kind, [runs[r] for r in refs], title), folder / name)
+    made["fig_singularity_locus"] = figures.save(
+        figures.singularity_snapshots(runs["planar3/slow_vs_off"], SNAPSHOT_TIMES), folder / "fig_singularity_locus")
+    return made
+
+
+def _metrics_table(runs):
+    head = ("scenario", "status", "end (s)", "max base deflection", "max tip error (m)", "t_in (s)",
+            "t_out (s)", "entries", "saturated steps", "wall time (s)")
+    rows = []
+    for run in runs:
+        m = run.metrics
+        rows.append((run.ref, f"{m['status']} ({m['reason']})", f"{m['final_time']:.3f}",
+                     ", ".join(f"{x:.3g}" for x in m["max_base_deflection"]), f"{m['max_tip_error']:.3g}",
+                     "-" if m["t_in"] < 0 else f"{m['t_in']:.3f}", "-" if m["t_out"] < 0 else f"{m['t_out']:.3f}",
+                     str(m.get("entries", "-")), str(m["saturations"]), f"{m['wall_time']:.2f}"))
+    return _table(head, rows)
+
+
+def _table(head, rows):
+    out = ["<table><tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in head) + "</tr>"]
+    for row in rows:
+        out.append("<tr>" + "".join(f"<td>{cell}</td>" for cell in row) + "</tr>")
+    return "\n".join(out + ["</table>"])
+
+
+def _outcome_rows(items):
+    return [(html.escape(o.paper), html.escape(o.measured),
+             '<span class="pass">pass</span>' if o.passed else '<span class="fail">fail</span>')
+            for o in items]
+
+
+def write_report(out_dir=OUT_DIR, analysis=None):
+    """Draw the figures and write ``out_dir/report.html`` from the logs of the six runs.
+
+    Parameters
+    ----------
+    out_dir : Path
+        Where the logs are (``<model>/<scenario>.csv`` and ``.json``) and where the report goes.
+    analysis : Path, optional
+        A stability-analysis report to link to, if it exists.
+
+    Returns
+    -------
+    tuple
+        The report's path and the list of :class:`codegen.outcomes.Outcome`.
+    """
+    out_dir = Path(out_dir)
+    runs = {ref: load_run(ref, out_dir) for ref in SCENARIOS}
+    make_figures(runs, out_dir)
+    results = outcomes.evaluate(runs)
+    passed = sum(o.passed for o in results)
+    parts = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>Reaction control report</title>"
+             f"<style>{_CSS}</style></head><body>",
+             "<h1>Hara, Sato, Kanamiya (2012) reproduced: the paper's six simulations</h1>",
+             f"<p>Generated C controllers and the fixed-step C runtime (software in the loop, RK4 plant "
+             f"at the control step). codegen {__version__}, CasADi {ca.__version__}, Pinocchio "
+             f"{pin.__version__}. Outcomes reproduced: <b>{passed} of {len(results)}</b>.</p>",
+             "<h2>The paper's outcomes against ours</h2>",
+             _table(("paper", "measured here", "result"), _outcome_rows(results)),
+             "<p>How each quantity is measured: <code>codegen/outcomes.py</code> (module docstring) and "
+             "<code>docs/outcomes.md</code>. Shaded: the neighbourhood of the dynamic singularity (red: first "
+             "run of a figure, blue: second).</p>"]
+    for title, refs, _, name in COMPARISONS:
+        mine = [o for o in results if set(o.scenarios) <= set(refs)]
+        parts += [f"<h2>{html.escape(title)}</h2>", f"<img src='figures/{name}.png' alt='{name}'>",
+                  f"<p><a href='figures/{name}.svg'>SVG</a></p>", _metrics_table([runs[r] for r in refs]),
+                  _table(("paper", "measured here", "result"), _outcome_rows(mine))]
+    parts += ["<h2>The dynamic-singularity locus along the slow path (Fig. 4)</h2>",
+              "<img src='figures/fig_singularity_locus.png' alt='locus'>",
+              "<p>Computed from the generated <code>planar3_detA</code> and <code>planar3_tip</code>: the tip "
+              "positions where det A = 0 with the first joint at its current angle.</p>"]
+    if analysis is not None and Path(analysis).is_file():
+        parts.append(f"<p>Stability analysis: <a href='{Path(analysis).name}'>{Path(analysis).name}</a></p>")
+    parts.append(f"<p>Logs: {', '.join(relative(out_dir / (r + '.csv')) for r in SCENARIOS)}.</p></body></html>")
+    path = out_dir / "report.html"
+    path.write_text("\n".join(parts) + "\n")
+    return path, results
