@@ -7,7 +7,7 @@ import subprocess
 import sys
 
 from .errors import BridgeError
-from .paths import BUILD_DIR, OUT_DIR
+from .paths import BUILD_DIR, OUT_DIR, relative
 from .scenario import load_scenario, render_params
 
 
@@ -84,7 +84,7 @@ def summary_table(ref, metrics):
          f"t_in = {metrics['t_in']:.3f} s, t_out = "
          + ("none" if metrics["t_out"] < 0 else f"{metrics['t_out']:.3f} s")),
         ("saturations / faults", f"{metrics['saturations']} / {metrics['input_faults'] + metrics['output_faults']}"),
-        ("log", metrics["log"]),
+        ("log", relative(metrics["log"])),
     ]
     width = max(len(k) for k, _ in rows)
     return "\n".join(f"  {k.ljust(width)}  {v}" for k, v in rows)
