@@ -88,6 +88,9 @@ def build_parser():
 
     p = sub.add_parser("report", help="figures and out/report.html from the logs of the six scenarios")
     p.set_defaults(run=_cmd_report)
+
+    from .analysis import add_parser as add_analyze
+    add_analyze(sub)
     return parser
 
 

@@ -115,7 +115,9 @@ def write_report(out_dir=OUT_DIR, analysis=None):
               "<p>Computed from the generated <code>planar3_detA</code> and <code>planar3_tip</code>: the tip "
               "positions where det A = 0 with the first joint at its current angle.</p>"]
     if analysis is not None and Path(analysis).is_file():
-        parts.append(f"<p>Stability analysis: <a href='{Path(analysis).name}'>{Path(analysis).name}</a></p>")
+        link = Path(analysis).resolve().relative_to(out_dir.resolve()).as_posix()
+        parts.append(f"<h2>Stability analysis</h2><p>Linearised closed loop along the runs, switching "
+                     f"LMI: <a href='{link}'>{link}</a></p>")
     parts.append(f"<p>Logs: {', '.join(relative(out_dir / (r + '.csv')) for r in SCENARIOS)}.</p></body></html>")
     path = out_dir / "report.html"
     path.write_text("\n".join(parts) + "\n")
