@@ -39,7 +39,7 @@ PAPER_SCENARIOS := planar3/slow_vs planar3/slow_vs_off planar3/fast_vs_off plana
 	jemrms_sfa/sim_a jemrms_sfa/sim_b
 PAPER_LOGS := $(PAPER_SCENARIOS:%=out/%.json)
 
-.PHONY: setup generate runtime ctests test demo clean help path-scan sim simulate report
+.PHONY: setup generate runtime ctests test demo clean help path-scan sim simulate report analyze
 
 help:
 	@echo "make setup     venv, Python packages, the Pinocchio-CasADi bridge (once)"
@@ -48,6 +48,7 @@ help:
 	@echo "make sim SCENARIO=<model>/<name>   run one scenario, logs in out/<model>/"
 	@echo "make test      everything above, then the test suite"
 	@echo "make simulate  the paper's six scenarios (logs in out/)"
+	@echo "make analyze   linearised stability analysis along those runs (out/analysis/)"
 	@echo "make report    figures and out/report.html from those logs"
 	@echo "make demo      set-up, generation, build, the six runs, figures, report (default target)"
 
@@ -113,6 +114,11 @@ path-scan: runtime
 
 simulate: $(PAPER_LOGS)
 
+# Linearised stability analysis along the logged runs of both models (out/analysis/).
+analyze: $(PAPER_LOGS)
+	@echo "== analyze: poles, damping, Bode, switching LMI along the six runs"
+	$(FBM) analyze $(PAPER_SCENARIOS)
+
 report: $(PAPER_LOGS)
 	@echo "== report: figures and out/report.html"
 	$(FBM) report
@@ -123,11 +129,12 @@ sim: runtime
 
 ctests: $(CTEST_EXES)
 
-test: runtime ctests
+test: runtime ctests check
 	$(PY) -m pytest
 
-demo: runtime report
+demo: runtime analyze report
 	@echo "== demo done: open out/report.html"
 
 clean:
 	rm -rf build out
+include mk/flight.mk

@@ -55,6 +55,23 @@ static int all_finite(const double *x, int n)
     return 1;
 }
 
+/* No law output yet: zeros, det A not a number. */
+static void clear_law_out(law_out_t *out)
+{
+    int i;
+    for (i = 0; i < FBM_NA; ++i) {
+        out->tau[i] = 0.0;
+        out->qddot_r[i] = 0.0;
+    }
+    for (i = 0; i < FBM_NB; ++i) {
+        out->vdot_b[i] = 0.0;
+    }
+    for (i = 0; i < FBM_NMOM; ++i) {
+        out->momentum[i] = 0.0;
+    }
+    out->det_a = NAN;
+}
+
 static void pack_gains(const ctl_params_t *p, double gains[FBM_NGAIN])
 {
     int i;
@@ -111,7 +128,7 @@ ctl_status_t ctl_init(const ctl_params_t *params, const double q0[FBM_NV])
     g_ctl.mode = CTL_MODE_VS;
     g_ctl.entered = g_ctl.inside = g_ctl.armed = g_ctl.entries = 0;
     g_ctl.t_in = g_ctl.t_out = -1.0;
-    g_ctl.last_t = -INFINITY;
+    g_ctl.last_t = 0.0;
     g_ctl.s_prev = 0.0;
     g_ctl.s = 0.0;
     g_ctl.hold_count = 0;
@@ -122,7 +139,7 @@ ctl_status_t ctl_init(const ctl_params_t *params, const double q0[FBM_NV])
         g_ctl.mom_hold[i] = 0.0;
     }
     traj_reference(&g_ctl.traj, 0.0, 0.0, 0.0, g_ctl.ref);
-    g_ctl.last.det_a = NAN;
+    clear_law_out(&g_ctl.last); /* nothing of a previous run is reported */
     g_ctl.health.flags = 0u;
     g_ctl.health.steps = g_ctl.health.input_faults = g_ctl.health.output_faults = 0ul;
     g_ctl.health.saturations = g_ctl.health.mode_switches = 0ul;
@@ -139,11 +156,20 @@ ctl_status_t ctl_terminate(void)
     return CTL_OK;
 }
 
-static int inputs_valid(double t, const double q[FBM_NV], const double v[FBM_NV],
+/* The time of a step: finite, not before the last valid time (0 at init), and at most
+ * CTL_MAX_TIME_GAP control periods after it (a corrupt, huge time is refused instead of
+ * becoming the time that every later step would have to exceed). */
+static int time_valid(double t)
+{
+    return isfinite(t) && t >= g_ctl.last_t &&
+           t - g_ctl.last_t <= (double)CTL_MAX_TIME_GAP * g_ctl.params.dt;
+}
+
+static int inputs_valid(const double q[FBM_NV], const double v[FBM_NV],
                         const double vdot_b_meas[FBM_NB])
 {
     int i;
-    if (!isfinite(t) || t < g_ctl.last_t || !all_finite(q, FBM_NV) || !all_finite(v, FBM_NV)) {
+    if (!all_finite(q, FBM_NV) || !all_finite(v, FBM_NV)) {
         return 0;
     }
     if (vdot_b_meas != NULL && !all_finite(vdot_b_meas, FBM_NB)) {
@@ -297,9 +323,9 @@ static void replan_after_exit(double t)
 static void supervise(double t, const law_out_t *out)
 {
     const ctl_params_t *p = &g_ctl.params;
-    int i;
     if (!g_ctl.entered) {
         if (should_enter(t, out)) {
+            int i;
             g_ctl.entered = g_ctl.inside = 1;
             if (g_ctl.entries == 0) {
                 g_ctl.t_in = t;
@@ -364,6 +390,7 @@ ctl_status_t ctl_step(double t, const double q[FBM_NV], const double v[FBM_NV],
     law_out_t out;
     const int mode = g_ctl.mode;
     ctl_status_t status = CTL_OK;
+    int t_ok;
     if (tau == NULL) {
         return CTL_ERR_NULL;
     }
@@ -376,7 +403,11 @@ ctl_status_t ctl_step(double t, const double q[FBM_NV], const double v[FBM_NV],
     }
     g_ctl.health.flags = g_ctl.inside ? CTL_HEALTH_INSIDE : 0u;
     g_ctl.health.steps++;
-    if (q == NULL || v == NULL || !inputs_valid(t, q, v, vdot_b_meas)) {
+    t_ok = time_valid(t);
+    if (t_ok) {
+        g_ctl.last_t = t; /* a valid time is kept even when another input is bad */
+    }
+    if (q == NULL || v == NULL || !t_ok || !inputs_valid(q, v, vdot_b_meas)) {
         g_ctl.health.flags |= CTL_HEALTH_INPUT_FAULT;
         g_ctl.health.input_faults++;
         safe_torque(tau);
@@ -386,7 +417,6 @@ ctl_status_t ctl_step(double t, const double q[FBM_NV], const double v[FBM_NV],
         g_ctl.health.output_faults++;
         safe_torque(tau);
         status = CTL_ERR_OUTPUT;
-        g_ctl.last_t = t;
     } else {
         if (saturate(out.tau, tau)) {
             g_ctl.health.flags |= CTL_HEALTH_SATURATED;
@@ -395,7 +425,6 @@ ctl_status_t ctl_step(double t, const double q[FBM_NV], const double v[FBM_NV],
         }
         g_ctl.last = out;
         g_ctl.hold_count = 0;
-        g_ctl.last_t = t;
         {
             int i;
             for (i = 0; i < FBM_NA; ++i) {

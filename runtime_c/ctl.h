@@ -109,8 +109,14 @@ ctl_status_t ctl_params_check(const ctl_params_t *params, const char **what);
  * \param[in] q0       initial configuration q_all (dim FBM_NV) */
 ctl_status_t ctl_init(const ctl_params_t *params, const double q0[FBM_NV]);
 
-/* One control period.
- * \param[in]  t            time since the start (s), finite, not decreasing
+/* The largest advance of t between two calls, in control periods (dt): a time further ahead
+ * is an input fault (CTL_ERR_INPUT), as is a time before the last valid one. */
+#define CTL_MAX_TIME_GAP 1000
+
+/* One control period. A bad input or law output gives the safe torque: the last good torque
+ * for max_hold_steps steps, then zero; the first good step after the fault computes again.
+ * \param[in]  t            time since the start (s): finite, >= the last valid t (0 at init),
+ *                          at most CTL_MAX_TIME_GAP * dt after it
  * \param[in]  q            measured q_all (dim FBM_NV)
  * \param[in]  v            measured v_all (dim FBM_NV)
  * \param[in]  vdot_b_meas  measured base acceleration (dim FBM_NB); may be NULL (zeros)

@@ -52,8 +52,9 @@ static int all_nonneg(const double *x, int n)
 }
 
 /* Each check: a condition and the text reported when it fails. */
-ctl_status_t ctl_params_check(const ctl_params_t *p, const char **what)
+ctl_status_t ctl_params_check(const ctl_params_t *params, const char **what)
 {
+    const ctl_params_t *const p = params;
     const char *bad = NULL;
     if (p == NULL) {
         bad = "parameter table is NULL";

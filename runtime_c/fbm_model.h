@@ -13,6 +13,19 @@
 
 #include FBM_MODEL_HEADER
 
+/* Double precision only. The runtime passes double arrays to the generated functions, its
+ * guards and tolerances are set for double, and the laws invert matrices that become
+ * ill-conditioned near the singularities (docs/flight.md): a single-precision build
+ * (-Dcasadi_real=float) is refused here rather than compiled with silent conversions. The
+ * test: FBM_REAL_IS_<casadi_real> is defined (as 1) for `double` only. */
+#define FBM_REAL_IS_double 1
+#define FBM_CAT_(a, b) a##b
+#define FBM_CAT(a, b) FBM_CAT_(a, b)
+#if !FBM_CAT(FBM_REAL_IS_, casadi_real)
+#error "casadi_real must be double: the single-precision build (casadi_real = float) is not supported, see docs/flight.md"
+#endif
+#undef FBM_REAL_IS_double
+
 /* A zero-length array is not C99: work arrays have at least one element. */
 #define FBM_ATLEAST1(n) ((n) > 0 ? (n) : 1)
 

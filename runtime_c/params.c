@@ -554,7 +554,9 @@ static void msg_count(msg_t *m, size_t line, const key_def_t *k, size_t got)
     msg_size(m, got);
 }
 
-static void msg_number(msg_t *m, size_t line, const key_def_t *k, size_t index, span_t tok,
+/* `tok` by pointer: seven words of arguments would put one on the stack at every call on
+ * x86-64, which -fstack-usage reports as a dynamic frame (docs/flight.md). */
+static void msg_number(msg_t *m, size_t line, const key_def_t *k, size_t index, const span_t *tok,
                        num_status_t st)
 {
     msg_line(m, line);
@@ -577,7 +579,7 @@ static void msg_number(msg_t *m, size_t line, const key_def_t *k, size_t index, 
         msg_str(m, k->expect);
         msg_str(m, " (like 1.5e-3; nan, inf and hex are refused); got ");
     }
-    msg_quote(m, tok.p, tok.n);
+    msg_quote(m, tok->p, tok->n);
 }
 
 static void msg_range(msg_t *m, size_t line, const key_def_t *k, size_t index, span_t tok)
@@ -654,7 +656,7 @@ static int parse_value(msg_t *m, size_t line, key_id_t id, span_t value, sil_par
         long v = 0;
         num_status_t st = parse_int(tok, &v);
         if (st != NUM_OK) {
-            msg_number(m, line, k, 0u, tok, st);
+            msg_number(m, line, k, 0u, &tok, st);
             return -1;
         }
         if (v < k->ilo || v > k->ihi) {
@@ -683,7 +685,7 @@ static int parse_value(msg_t *m, size_t line, key_id_t id, span_t value, sil_par
             }
             st = parse_real(tok, &vals[i]);
             if (st != NUM_OK) {
-                msg_number(m, line, k, i, tok, st);
+                msg_number(m, line, k, i, &tok, st);
                 return -1;
             }
             if (!in_range(k, vals[i])) {
@@ -729,13 +731,21 @@ static void msg_key_list(msg_t *m)
     }
 }
 
+/* What pass 2 records: the line of each key (0: not seen), its value text, the entries (one
+ * struct rather than three arguments: see msg_number). */
+typedef struct {
+    size_t seen[K_COUNT];
+    span_t values[K_COUNT];
+    size_t entries;
+} parse_book_t;
+
 /* Pass 2. */
 static int parse_lines(msg_t *m, const char *text, size_t length, sil_params_t *p,
-                       size_t seen[K_COUNT], span_t values[K_COUNT], size_t *entries)
+                       parse_book_t *book)
 {
     size_t pos = 0u;
     size_t line;
-    *entries = 0u;
+    book->entries = 0u;
     for (line = 1u; pos < length; ++line) {
         span_t key = {NULL, 0u};
         span_t value = {NULL, 0u};
@@ -796,21 +806,21 @@ static int parse_lines(msg_t *m, const char *text, size_t length, sil_params_t *
             msg_key_list(m);
             return -1;
         }
-        if (seen[id] != 0u) {
+        if (book->seen[id] != 0u) {
             msg_line(m, line);
             msg_str(m, "duplicated key '");
             msg_str(m, KEYS[id].name);
             msg_str(m, "' (first at line ");
-            msg_size(m, seen[id]);
+            msg_size(m, book->seen[id]);
             msg_str(m, ")");
             return -1;
         }
         if (parse_value(m, line, id, value, p) != 0) {
             return -1;
         }
-        seen[id] = line;
-        values[id] = value;
-        *entries += 1u;
+        book->seen[id] = line;
+        book->values[id] = value;
+        book->entries += 1u;
     }
     return 0;
 }
@@ -838,12 +848,13 @@ static void msg_missing(msg_t *m, const key_def_t *k)
 }
 
 /* After all lines: missing keys, then the checks that involve two keys. */
-static int check_all(msg_t *m, const sil_params_t *p, const size_t seen[K_COUNT],
-                     const span_t values[K_COUNT], size_t entries)
+static int check_all(msg_t *m, const sil_params_t *p, const parse_book_t *book)
 {
+    const size_t *seen = book->seen;
+    const span_t *values = book->values;
     size_t i;
     const char *what = NULL;
-    if (entries == 0u) {
+    if (book->entries == 0u) {
         msg_str(m, "the parameter file has no entries (empty or comments only); expected the keys ");
         msg_key_list(m);
         return -1;
@@ -894,9 +905,7 @@ int sil_params_parse(const char *text, size_t length, sil_params_t *out, char *e
 {
     msg_t m;
     sil_params_t copy;
-    size_t seen[K_COUNT];
-    span_t values[K_COUNT];
-    size_t entries = 0u;
+    parse_book_t book;
     size_t i;
     if (err == NULL || err_size == 0u) {
         return -1;                     /* nowhere to say why */
@@ -907,18 +916,19 @@ int sil_params_parse(const char *text, size_t length, sil_params_t *out, char *e
         return -1;
     }
     (void)memset(&copy, 0, sizeof copy);
+    book.entries = 0u;
     for (i = 0u; i < (size_t)K_COUNT; ++i) {
-        seen[i] = 0u;
-        values[i].p = text;
-        values[i].n = 0u;
+        book.seen[i] = 0u;
+        book.values[i].p = text;
+        book.values[i].n = 0u;
     }
     if (check_model(&m, text, length) != 0) {
         return -1;
     }
-    if (parse_lines(&m, text, length, &copy, seen, values, &entries) != 0) {
+    if (parse_lines(&m, text, length, &copy, &book) != 0) {
         return -1;
     }
-    if (check_all(&m, &copy, seen, values, entries) != 0) {
+    if (check_all(&m, &copy, &book) != 0) {
         return -1;
     }
     *out = copy;
