@@ -129,7 +129,7 @@ sim: runtime
 
 ctests: $(CTEST_EXES)
 
-test: runtime ctests check
+test: runtime ctests check bench-build
 	$(PY) -m pytest
 
 demo: runtime analyze report
@@ -137,4 +137,5 @@ demo: runtime analyze report
 
 clean:
 	rm -rf build out
+include mk/bench.mk
 include mk/flight.mk
