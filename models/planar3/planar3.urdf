@@ -16,7 +16,7 @@
   <link name="base_link">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="3.0"/>
+      <mass value="0.5"/>
       <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/>
     </inertial>
   </link>
@@ -31,16 +31,16 @@
 
   <link name="link1">
     <inertial>
-      <origin xyz="0.050772 0 0" rpy="0 0 0"/>
+      <origin xyz="0.06 0 0" rpy="0 0 0"/>
       <mass value="1.0"/>
-      <inertia ixx="1e-5" ixy="0" ixz="0" iyy="8.59e-4" iyz="0" izz="8.59e-4"/>
+      <inertia ixx="1e-5" ixy="0" ixz="0" iyy="1.875e-3" iyz="0" izz="1.875e-3"/>
     </inertial>
   </link>
 
   <joint name="joint2" type="revolute">
     <parent link="link1"/>
     <child link="link2"/>
-    <origin xyz="0.101543 0 0" rpy="0 0 0"/>
+    <origin xyz="0.15 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="-3.1416" upper="3.1416" effort="5" velocity="20"/>
   </joint>
@@ -48,8 +48,8 @@
   <link name="link2">
     <inertial>
       <origin xyz="0.050772 0 0" rpy="0 0 0"/>
-      <mass value="1.0"/>
-      <inertia ixx="1e-5" ixy="0" ixz="0" iyy="8.59e-4" iyz="0" izz="8.59e-4"/>
+      <mass value="0.6"/>
+      <inertia ixx="1e-5" ixy="0" ixz="0" iyy="5.155e-4" iyz="0" izz="5.155e-4"/>
     </inertial>
   </link>
 
@@ -64,8 +64,8 @@
   <link name="link3">
     <inertial>
       <origin xyz="0.050772 0 0" rpy="0 0 0"/>
-      <mass value="1.0"/>
-      <inertia ixx="1e-5" ixy="0" ixz="0" iyy="8.59e-4" iyz="0" izz="8.59e-4"/>
+      <mass value="0.3"/>
+      <inertia ixx="1e-5" ixy="0" ixz="0" iyy="2.578e-4" iyz="0" izz="2.578e-4"/>
     </inertial>
   </link>
 
