@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import warnings
 
 import control
 import numpy as np
@@ -208,7 +207,7 @@ def test_outputs_are_the_base_deflection_and_the_tip_error(planar):
 
 
 # -- python-control against numpy / scipy --------------------------------------------------------
-def test_python_control_poles_and_frequency_response_agree_with_numpy_and_scipy(planar):
+def test_python_control_poles_frequency_and_time_responses_agree_with_numpy_and_scipy(planar):
     model = planar.model
     gains = gains_of(load_scenario("planar3/slow_vs"))
     q, v, ref, mom = _moving_point(planar, seed=11)
@@ -219,11 +218,16 @@ def test_python_control_poles_and_frequency_response_agree_with_numpy_and_scipy(
     G = control.frequency_response(sys, omega, squeeze=False).complex
     direct = np.stack([C @ np.linalg.solve(1j * w * np.eye(A.shape[0]) - A, B) + D for w in omega], axis=-1)
     assert np.allclose(G, direct, rtol=1e-9, atol=1e-14)
+    # scipy's freqresp goes through transfer-function coefficients of degree 8, whose rounding
+    # (about 3e-8 here) says nothing about python-control; compare in the time domain instead,
+    # where both integrate the state space exactly with a matrix exponential
     i, j = sys.output_labels.index("defl_base_x"), sys.input_labels.index("f_base_x")
-    with warnings.catch_warnings():  # scipy goes through a transfer function of degree 8
-        warnings.simplefilter("ignore", scipy.signal.BadCoefficients)
-        _, H = scipy.signal.freqresp(scipy.signal.StateSpace(A, B[:, [j]], C[[i]], D[[i]][:, [j]]), w=omega)
-    assert np.allclose(G[i, j], H, rtol=1e-8, atol=1e-14)
+    t = np.linspace(0.0, 5.0, 501)
+    u = np.sin(3.0 * t)
+    B_j, C_i, D_ij = B[:, [j]], C[[i]], D[[i]][:, [j]]
+    _, y_scipy, _ = scipy.signal.lsim(scipy.signal.StateSpace(A, B_j, C_i, D_ij), u, t)
+    y_control = control.forced_response(control.ss(A, B_j, C_i, D_ij), t, u).outputs
+    assert np.max(np.abs(y_control - y_scipy)) <= 1e-10 * np.max(np.abs(y_scipy))
 
 
 # -- the LMI --------------------------------------------------------------------------------------

@@ -72,3 +72,13 @@ def test_report_shows_every_figure_and_outcome(scenario_out, results):
         assert (scenario_out / "figures" / f"{name}.svg").is_file()
     assert len(re.findall(r'class="(pass|fail)"', text)) >= 2 * len(OUTCOME_KEYS)
     assert {o.key for o in listed} == set(results)
+
+
+# jemrms_sfa's outcomes are measured and reported but not reproduced yet (issue 5, docs/outcomes.md)
+REPRODUCED = [key for key in OUTCOME_KEYS if not key.startswith("sim_")]
+
+
+@pytest.mark.parametrize("key", REPRODUCED)
+def test_outcome_is_reproduced(results, key):
+    outcome = results[key]
+    assert outcome.passed, f"{key}: {outcome.paper}\nmeasured: {outcome.measured}"

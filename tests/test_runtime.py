@@ -78,6 +78,16 @@ def test_tip_error_stays_zero_outside_the_neighbourhood(runs):
     assert before.sum() > 1000 and error.max() < 1e-6, error.max()
 
 
+def test_mc_holds_the_momentum(runs):
+    # eqs. 28-32: inside the neighbourhood the coupling momentum stays at its value at t_in
+    log = _read_log(runs["planar3/fast_mc"]["log"])
+    inside = np.flatnonzero(log["mode"] == 2)
+    assert len(inside) > 100, "fast_mc never entered MC"
+    held = log["momentum_0"][inside[0] - 1]
+    drift = np.abs(log["momentum_0"][inside] - held).max()
+    assert drift <= 0.01 * abs(held), f"momentum moved by {drift:.3g} from {held:.3g}"
+
+
 def test_vs_adds_its_gain_to_the_base_damping():
     # eq. 23: with the tip held, the base obeys m_eff xddot + (d_b + k_vs) xdot + k_b x = 0 to
     # first order, m_eff = H_b - H_bm J_e^+ J_eb (the tip's compensation of the base motion).

@@ -70,7 +70,7 @@ static void good_params(ctl_params_t *p)
         p->kd[i] = 20.0;
     }
     for (i = 0; i < FBM_NB; ++i) {
-        p->kvs[i] = 1.0;
+        p->kvs[i] = 10.0; /* the base mode damped (zeta about 0.2) so that it dies out in the 3 s loops */
     }
     for (i = 0; i < FBM_NMOM; ++i) {
         p->kmc[i] = 1.0;
@@ -640,7 +640,8 @@ static void dropped(int n, int max_hold)
  * v frozen at its last value or dropped for `n` steps from step FROM. Every step must give its
  * documented status and a limited torque, the plant must not break down; the trajectory of
  * q goes to `traj`. */
-enum { LOOP_STEPS = 1000, LOOP_FROM = 50 };
+/* 3 s: the sampled loop leaves some of the base mode, which decays at (d_b + K_vs) / 2 M_b, in the tip */
+enum { LOOP_STEPS = 3000, LOOP_FROM = 50 };
 typedef enum { SENSOR_GOOD = 0, SENSOR_FROZEN = 1, SENSOR_DROPPED = 2 } sensor_fault_t;
 
 static int closed_loop(sensor_fault_t fault, int n, double traj[LOOP_STEPS][FBM_NV], int *statuses_ok)
