@@ -35,6 +35,22 @@ def _cmd_path_scan(args):
     print(format_table(rows))
 
 
+def _positive_seconds(text):
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not value > 0.0:
+        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got '{text}'")
+    return value
+
+
+def _cmd_run_scan(args):
+    from .pathscan import format_run_table, scan_run
+
+    print(format_run_table(scan_run(args.scenario, every=args.every)))
+
+
 def _cmd_simulate(args):
     from .scenario import list_scenarios
     from .simulate import run_scenario, summary_table
@@ -80,6 +96,11 @@ def build_parser():
     p.add_argument("model", metavar="MODEL")
     p.add_argument("--samples", type=int, default=11, help="rows of the table (default: 11)")
     p.set_defaults(run=_cmd_path_scan)
+
+    p = sub.add_parser("run-scan", help="det A and the scale-aware measures along a logged run")
+    p.add_argument("scenario", metavar="SCENARIO", help="<model>/<name>, run before by `fbm simulate`")
+    p.add_argument("--every", type=_positive_seconds, default=1.0, help="seconds between rows (default: 1)")
+    p.set_defaults(run=_cmd_run_scan)
     p = sub.add_parser("simulate", help="run scenarios with the C runtime; logs in out/<model>/")
     p.add_argument("scenarios", nargs="+", metavar="SCENARIO",
                    help="<model>/<name> (models/<model>/scenarios/<name>.toml), or <model> for all")
@@ -99,7 +120,7 @@ def main(argv=None):
     args = build_parser().parse_args(argv)
     try:
         args.run(args)
-    except (ModelError, BridgeError) as e:
+    except (ModelError, BridgeError, FileNotFoundError) as e:
         print(f"fbm: error: {e}", file=sys.stderr)
         return 1
     return 0

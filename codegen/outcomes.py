@@ -136,7 +136,7 @@ def jemrms_sim_b(run):
                 "MC holds the mini part's momentum (y, z) constant: within 1 % of the held value",
                 f"largest drift {100 * drift:.3g} %", drift <= 0.01),
         Outcome("sim_b_tip", (run.ref,), "the tip reaches the goal: final position error below 1 mm",
-                f"{final * 1e3:.3g} mm", final < 1e-3),
+                f"{final * 1e3:.3g} mm at {run.metrics['final_time']:.3f} s", _completed(run) and final < 1e-3),
         Outcome("sim_b_decay", (run.ref,),
                 "VS after 15 s drives the deflection towards zero: peak macro deflection over the last "
                 "5 s smaller than over 15-20 s",

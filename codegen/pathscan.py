@@ -1,4 +1,5 @@
-"""The dynamic-singularity measure along a model's straight tip path, on a still base.
+"""The dynamic-singularity measure along a model's straight tip path, on a still base, and
+along a logged closed-loop run.
 
 The arm follows the path with the pseudo-inverse of ``J_e`` (what the paper's VS controller does
 while the base is at rest: the null-space term vanishes with ``V_b = 0``): in small steps, each a
@@ -12,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from .compiled import load_compiled
+from .logs import OUT_DIR, load_run
 from .model import load_model
 
 _STEPS = 4000
@@ -76,4 +78,45 @@ def format_table(rows):
         x, y, z = r["tip"]
         d = r["detA"]
         lines.append(f"| {r['s']:.2f} | {x:+.4f} | {y:+.4f} | {z:+.4f} | {d:+.4e} | {'+' if d > 0 else '-'} |")
+    return "\n".join(lines)
+
+
+_MODE_NAMES = ("VS", "VS off", "MC")
+
+
+def scan_run(ref, every=1.0, out_dir=OUT_DIR):
+    """The three singularity measures along the logged run of scenario ``<model>/<name>``.
+
+    Parameters
+    ----------
+    ref : str
+        Scenario, ``<model>/<name>``; its log must exist (``fbm simulate <ref>``).
+    every : float
+        Seconds between rows; the log's last row is always included.
+
+    Returns
+    -------
+    list of dict
+        ``t``, ``mode`` (name), ``detA``, ``hadamard``, ``authority`` (see codegen/symbolic.py).
+    """
+    if not every > 0.0:
+        raise ValueError(f"--every must be a positive number of seconds, got {every}")
+    run = load_run(ref, out_dir)
+    f = load_compiled(ref.split("/")[0])
+    t, q, mode = run["t"], run.stack("q"), run["mode"]
+    picks = sorted(set(np.searchsorted(t, np.arange(0.0, t[-1], every) - 1e-9)) | {len(t) - 1})
+    rows = []
+    for i in picks:
+        d, h, a = (float(np.asarray(x).ravel()[0]) for x in f["measures"](q[i]))
+        rows.append({"t": float(t[i]), "mode": _MODE_NAMES[int(mode[i])], "detA": d, "hadamard": h,
+                     "authority": a})
+    return rows
+
+
+def format_run_table(rows):
+    """A Markdown table of :func:`scan_run`'s rows."""
+    lines = ["| t (s) | mode | det A | hadamard | authority |", "|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['t']:.3f} | {r['mode']} | {r['detA']:+.3e} | {r['hadamard']:+.2e} | "
+                     f"{r['authority']:.3g} |")
     return "\n".join(lines)

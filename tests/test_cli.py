@@ -12,7 +12,7 @@ def test_help_lists_every_command(capsys):
         main(["--help"])
     assert info.value.code == 0
     out = capsys.readouterr().out
-    for command in ("build-bridge", "generate", "path-scan"):
+    for command in ("build-bridge", "generate", "path-scan", "run-scan"):
         assert command in out
 
 

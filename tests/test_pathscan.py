@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from codegen.model import load_model
-from codegen.pathscan import format_table, scan_path
+from codegen.logs import load_run
+from codegen.pathscan import format_run_table, format_table, scan_path, scan_run
 from conftest import NumericReference
 
 
@@ -31,3 +33,30 @@ def test_planar3_det_a_changes_sign_along_the_path():
     s_cross = rows[crossings[0]]["s"]
     assert 0.2 < s_cross < 0.8, f"the singularity is crossed at s = {s_cross}, not well inside"
     assert "| s |" in format_table(rows)
+
+
+def test_run_scan_follows_the_log_and_agrees_with_numpy(scenario_out):
+    model = load_model("jemrms_sfa")
+    rows = scan_run("jemrms_sfa/sim_b", every=2.0, out_dir=scenario_out)
+    run = load_run("jemrms_sfa/sim_b", scenario_out)
+    assert [r["t"] for r in rows[:-1]] == pytest.approx(np.arange(0.0, run["t"][-1], 2.0), abs=1e-9)
+    assert rows[-1]["t"] == run["t"][-1]
+    numeric = NumericReference(model)
+    for r in rows:
+        i = int(np.searchsorted(run["t"], r["t"] - 1e-9))
+        A = numeric.A(run.stack("q")[i])
+        det = np.linalg.det(A)
+        assert r["mode"] == ("VS", "VS off", "MC")[int(run["mode"][i])]
+        assert r["detA"] == pytest.approx(det, rel=1e-9)
+        assert r["hadamard"] == pytest.approx(det / np.prod(np.linalg.norm(A, axis=1)), rel=1e-9)
+        P = np.eye(model.n) - np.linalg.pinv(A[:6]) @ A[:6]
+        authority = np.linalg.det(A[6:] @ P @ A[6:].T) ** (1.0 / (2 * model.k))
+        assert r["authority"] == pytest.approx(authority, rel=1e-8)
+    assert "| t (s) | mode |" in format_run_table(rows)
+
+
+def test_run_scan_refuses_a_missing_log_and_a_bad_interval(tmp_path):
+    with pytest.raises(FileNotFoundError, match="fbm simulate"):
+        scan_run("jemrms_sfa/sim_b", out_dir=tmp_path)
+    with pytest.raises(ValueError, match="positive"):
+        scan_run("jemrms_sfa/sim_b", every=0.0, out_dir=tmp_path)
