@@ -23,6 +23,7 @@ RUNTIME_CFLAGS := -std=c99 -pedantic -Wall -Wextra -Wshadow -Wconversion -Wdoubl
 	-Wfloat-equal -Wvla -Werror -O2
 RUNTIME_LIB_SRC := ctl.c ctl_params.c genfn.c traj.c plant.c params.c
 RUNTIME_HEADERS := $(wildcard runtime_c/*.h)
+TEST_HEADERS := $(wildcard runtime_c/tests/*.h)
 # C unit tests run under the sanitizers (they link the generated code built normally).
 CTEST_CFLAGS := $(filter-out -O2,$(RUNTIME_CFLAGS)) -O1 -g \
 	-fsanitize=address,undefined,float-divide-by-zero -fno-sanitize-recover=all
@@ -95,7 +96,7 @@ build/$(1)/libfbm_ctl.a: $(foreach s,$(RUNTIME_LIB_SRC),build/$(1)/runtime/$(s:.
 build/$(1)/fbm_sil: build/$(1)/runtime/sil.o build/$(1)/libfbm_ctl.a build/$(1)/lib$(1).a
 	$(CC) $$^ -o $$@ -lm
 
-build/$(1)/tests/%: runtime_c/tests/%.c $(addprefix runtime_c/,$(RUNTIME_LIB_SRC)) $(RUNTIME_HEADERS) build/$(1)/lib$(1).a
+build/$(1)/tests/%: runtime_c/tests/%.c $(addprefix runtime_c/,$(RUNTIME_LIB_SRC)) $(RUNTIME_HEADERS) $(TEST_HEADERS) build/$(1)/lib$(1).a
 	@mkdir -p $$(@D)
 	$(CC) $(CTEST_CFLAGS) -DFBM_MODEL_HEADER='"$(1)_model.h"' -Igenerated/$(1) -Iruntime_c \
 		$$< $(addprefix runtime_c/,$(RUNTIME_LIB_SRC)) build/$(1)/lib$(1).a -o $$@ -lm

@@ -119,7 +119,7 @@ build/$(1)/flight/analyzer.ok: $(wildcard runtime_c/*.c) $(RUNTIME_HEADERS) gene
 # No finding is suppressed; a justified one would go to tools/cppcheck-suppressions.txt (with
 # --suppressions-list here) and to docs/flight.md.
 build/$(1)/flight/cppcheck.ok: $(wildcard runtime_c/*.c runtime_c/tests/test_faults.c runtime_c/tests/fuzz_params.c) \
-		tools/arm_image.c build/$(1)/flight/fault_configs.h $(RUNTIME_HEADERS) generated/$(1)/manifest.json | flight-tools
+		tools/arm_image.c build/$(1)/flight/fault_configs.h $(RUNTIME_HEADERS) $(TEST_HEADERS) generated/$(1)/manifest.json | flight-tools
 	@mkdir -p $$(@D)
 	@echo "== check $(1): cppcheck on runtime_c/*.c and the flight test sources"
 	cppcheck --quiet --std=c99 --enable=warning,style,performance,portability --inconclusive \
@@ -238,7 +238,7 @@ build/$(1)/flight/fault_configs.h: build/$(1)/lib$(1).so tools/kinematic_singula
 	$(PY) tools/kinematic_singularity.py $(1) build/$(1)/lib$(1).so $$@
 
 build/$(1)/tests/test_faults: runtime_c/tests/test_faults.c build/$(1)/flight/fault_configs.h \
-		$(addprefix runtime_c/,$(RUNTIME_LIB_SRC)) $(RUNTIME_HEADERS) build/$(1)/lib$(1).a
+		$(addprefix runtime_c/,$(RUNTIME_LIB_SRC)) $(RUNTIME_HEADERS) $(TEST_HEADERS) build/$(1)/lib$(1).a
 	@mkdir -p $$(@D)
 	$(CC) $(CTEST_CFLAGS) $$(FL_MODEL_$(1)) -Ibuild/$(1)/flight $$< $(addprefix runtime_c/,$(RUNTIME_LIB_SRC)) \
 		build/$(1)/lib$(1).a -o $$@ -lm
@@ -246,13 +246,13 @@ build/$(1)/tests/test_faults: runtime_c/tests/test_faults.c build/$(1)/flight/fa
 # Too small work memory: w (what the task names) and arg (what the laws really need: CasADi's
 # SX functions ask for no w, see test_small_work).
 build/$(1)/tests/test_faults_w1: runtime_c/tests/test_faults.c $(addprefix runtime_c/,$(RUNTIME_LIB_SRC)) \
-		$(RUNTIME_HEADERS) build/$(1)/lib$(1).a
+		$(RUNTIME_HEADERS) $(TEST_HEADERS) build/$(1)/lib$(1).a
 	@mkdir -p $$(@D)
 	$(CC) $(CTEST_CFLAGS) -DFAULTS_SMALL_WORK -DGENFN_W_SIZE=1 $$(FL_MODEL_$(1)) $$< \
 		$(addprefix runtime_c/,$(RUNTIME_LIB_SRC)) build/$(1)/lib$(1).a -o $$@ -lm
 
 build/$(1)/tests/test_faults_arg1: runtime_c/tests/test_faults.c $(addprefix runtime_c/,$(RUNTIME_LIB_SRC)) \
-		$(RUNTIME_HEADERS) build/$(1)/lib$(1).a
+		$(RUNTIME_HEADERS) $(TEST_HEADERS) build/$(1)/lib$(1).a
 	@mkdir -p $$(@D)
 	$(CC) $(CTEST_CFLAGS) -DFAULTS_SMALL_WORK -DFAULTS_EXPECT_REFUSED -DGENFN_ARG_SIZE=1 $$(FL_MODEL_$(1)) $$< \
 		$(addprefix runtime_c/,$(RUNTIME_LIB_SRC)) build/$(1)/lib$(1).a -o $$@ -lm

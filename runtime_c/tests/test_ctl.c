@@ -5,32 +5,7 @@
 #include <string.h>
 
 #include "ctl.h"
-
-static int g_passed, g_failed;
-
-static void check(int ok, const char *what)
-{
-    printf("%s: %s\n", ok ? "ok  " : "FAIL", what);
-    if (ok) {
-        g_passed++;
-    } else {
-        g_failed++;
-    }
-}
-
-static const double Q_REST[FBM_NV] = FBM_Q_REST;
-static const double LIMIT[FBM_NA] = FBM_TORQUE_LIMIT;
-
-static int torque_safe(const double tau[FBM_NA])
-{
-    int i;
-    for (i = 0; i < FBM_NA; ++i) {
-        if (!isfinite(tau[i]) || fabs(tau[i]) > LIMIT[i]) {
-            return 0;
-        }
-    }
-    return 1;
-}
+#include "ctl_check.h"
 
 static void good_params(ctl_params_t *p)
 {
@@ -136,6 +111,5 @@ int main(void)
     test_order_of_calls();
     test_bad_tables();
     test_bad_inputs_and_recovery();
-    printf("%d passed, %d failed\n", g_passed, g_failed);
-    return g_failed == 0 ? 0 : 1;
+    return check_summary();
 }

@@ -15,6 +15,7 @@
 #include <string.h>
 
 #include "ctl.h"
+#include "ctl_check.h"
 #include "genfn.h"
 #include "plant.h"
 #include "traj.h"
@@ -22,33 +23,6 @@
 #ifndef FAULTS_SMALL_WORK
 #include "fault_configs.h"
 #endif
-
-static int g_passed, g_failed;
-
-static void check(int ok, const char *what)
-{
-    printf("%s: %s\n", ok ? "ok  " : "FAIL", what);
-    if (ok) {
-        g_passed++;
-    } else {
-        g_failed++;
-    }
-}
-
-static const double Q_REST[FBM_NV] = FBM_Q_REST;
-static const double LIMIT[FBM_NA] = FBM_TORQUE_LIMIT;
-
-/* Finite and within the limits. */
-static int torque_safe(const double tau[FBM_NA])
-{
-    int i;
-    for (i = 0; i < FBM_NA; ++i) {
-        if (!isfinite(tau[i]) || fabs(tau[i]) > LIMIT[i]) {
-            return 0;
-        }
-    }
-    return 1;
-}
 
 /* Exactly +0 in every element. */
 static int torque_zero(const double tau[FBM_NA])
@@ -761,6 +735,5 @@ int main(void)
     test_saturation();
     test_sensor_faults();
 #endif
-    printf("%d passed, %d failed\n", g_passed, g_failed);
-    return g_failed == 0 ? 0 : 1;
+    return check_summary();
 }
