@@ -25,7 +25,8 @@ The laws (section 2 of the SPEC; eq. N are the paper's):
   tip Jacobian; for a translating base this is exactly ``Vdot_r - Jdot_e qdot - Vdot_b``;
 * VS (eqs. 12, 14, 19, 21): ``qddot_r = J_e^+ rhs + P_Je zeta``,
   ``zeta = (H_bm P_Je)^+ (F_r - Hdot_bm qdot [+ H_bm J_e^+ Jdot_e qdot, eq. 37])``,
-  ``F_r = K_vs v_b``; computed as ``P H^T (H P H^T)^{-1} w`` (equal to ``P (H P)^+ w`` for a
+  ``F_r = K_vs v_b``; computed as ``Q_2 (H Q_2)^+ w`` with ``J_e^T = Q [R; 0]`` (Givens) and
+  ``Q_2`` the last ``n - m`` columns of ``Q`` (equal to ``P (H P)^+ w``, ``P = Q_2 Q_2^T``, for a
   full-rank ``H P``), or as ``beta n w`` with ``beta = 1/det A`` (eq. 26);
 * VS off: the null-space term removed (``beta = 0``, eq. 26);
 * MC (eqs. 13, 16, 28-32, 38): ``qddot_r = A_mc^+ ([rhs_mc; F_r - Hdot_mom qdot])`` with the
@@ -95,9 +96,15 @@ class _Quantities:
         self.Jedot_qdot = ca.jtimes(ca.mtimes(self.J_e, self.qdot), q, v)
         self.Hbmdot_qdot = ca.jtimes(ca.mtimes(self.H_bm, self.qdot), q, v)
         self.A = ca.vertcat(self.J_e, self.H_bm)
-        self.detA = signed_det(self.A) if self.A.size1() == self.A.size2() \
-            else signed_det(ca.mtimes(self.A, self.A.T))
         self.J_solver = MinNormSolver(self.J_e)
+        # H_bm in the null space of J_e: B = H_bm Q_2 with J_e^T = Q [R; 0] (linalg.MinNormSolver)
+        self.B = self.J_solver.complement(self.H_bm)
+        if self.A.size1() == self.A.size2():
+            # A Q = [[R^T, 0], [H_bm Q_1, B]] and det Q = +1: det A = det R det B, from the
+            # factorisation the laws already have (the same det A as a QR of A, to rounding)
+            self.detA = self.J_solver.det_r() * signed_det(self.B)
+        else:
+            self.detA = signed_det(ca.mtimes(self.A, self.A.T))
         self._reference(syms["ref"], syms["gains"], p, R, J_w, to_base, rows)
         self._momentum(pf, R_b)
         self.spring = (np.diag(model.base_damping) @ self.v_b
@@ -134,9 +141,12 @@ def _nullspace_term(Q, w):
     if Q.model.control.nullspace == "beta_n":
         nvec = cofactor_null_vector(Q.J_e)
         return nvec * (w / ca.dot(Q.H_bm.T, nvec))
-    H = Q.H_bm
-    PHt = H.T - Q.J_solver.solve(ca.mtimes(Q.J_e, H.T))
-    return ca.mtimes(PHt, solve_square(ca.mtimes(H, PHt), w))
+    # P_Je = Q_2 Q_2^T and H_bm P_Je = B Q_2^T with B = H_bm Q_2 (k x (n - m)), so
+    # P_Je (H_bm P_Je)^+ w = Q_2 B^+ w: a k x k solve when A is square (B^+ = B^-1), no product
+    # with J_e and no normal equations (the conditioning of B, not of B B^T = H_bm P_Je H_bm^T).
+    B = Q.B
+    y = solve_square(B, w) if B.size1() == B.size2() else MinNormSolver(B).solve(w)
+    return Q.J_solver.from_complement(y)
 
 
 def _qddot_r(Q, mode, syms, vdot_b):

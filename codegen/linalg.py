@@ -118,6 +118,38 @@ class MinNormSolver:
         self.m, self.n = m, n
         self.R, self.rotations = _givens_qr(J.T)
 
+    def det_r(self):
+        """``det R`` (m x m, the product of its diagonal): ``det(J Q) = det([R^T, 0])``."""
+        out = ca.SX(1)
+        for i in range(self.m):
+            out = out * self.R[i][i]
+        return out
+
+    def complement(self, H):
+        """``H Q_2`` (rows of ``H`` x ``n - m``): ``H`` in the null space of ``J``.
+
+        With ``J^T = Q [R; 0]`` (``Q`` the product of the rotations, determinant +1) and ``Q_2``
+        its last ``n - m`` columns, an orthonormal basis of the null space of ``J``; the
+        rotations are applied to ``H^T``, no product with ``J`` and no substitution.
+        """
+        if H.size2() != self.n:
+            raise ValueError(f"complement needs {self.n} columns, got {H.size2()}")
+        Z = [[H[j, i] for j in range(H.size1())] for i in range(self.n)]
+        for (i, c, s) in self.rotations:  # Z <- G Z = Q^T H^T, in the order applied
+            for j in range(H.size1()):
+                x, y = Z[i - 1][j], Z[i][j]
+                Z[i - 1][j], Z[i][j] = c * x + s * y, c * y - s * x
+        return ca.SX(ca.horzcat(*[ca.vertcat(*[Z[self.m + a][j] for j in range(H.size1())])
+                                  for a in range(self.n - self.m)]))
+
+    def from_complement(self, y):
+        """``Q_2 y`` for a column ``y`` (``n - m``): a vector of the null space of ``J``."""
+        z = [ca.SX(0)] * self.m + [y[i] for i in range(self.n - self.m)]
+        for (i, c, s) in reversed(self.rotations):  # z <- G^T z, last rotation first
+            x0, x1 = z[i - 1], z[i]
+            z[i - 1], z[i] = c * x0 - s * x1, s * x0 + c * x1
+        return ca.vertcat(*z)
+
     def solve(self, b):
         """``J^+ b`` for a column ``b`` (m) or a matrix of columns (m x p)."""
         cols = [b[:, j] for j in range(b.size2())]
