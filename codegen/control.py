@@ -75,7 +75,7 @@ def output_layout(model):
 class _Quantities:
     """The model quantities every mode needs, as SX expressions of the inputs."""
 
-    def __init__(self, model, pf, syms):
+    def __init__(self, model, pf, syms, coupling_rate="rnea"):
         k, n = model.k, model.n
         self.model = model
         q, v = syms["q_all"], syms["v_all"]
@@ -94,7 +94,8 @@ class _Quantities:
         still = ca.vertcat(ca.SX.zeros(k), self.qdot)
         self.drift_still = ca.mtimes(to_base, pf[f"frame_{model.ee_frame}"](q, still)[4])[rows]
         self.Jedot_qdot = ca.jtimes(ca.mtimes(self.J_e, self.qdot), q, v)
-        self.Hbmdot_qdot = ca.jtimes(ca.mtimes(self.H_bm, self.qdot), q, v)
+        self.Hbmdot_qdot = (self._coupling_rate(pf) if coupling_rate == "rnea"
+                            else ca.jtimes(ca.mtimes(self.H_bm, self.qdot), q, v))
         self.A = ca.vertcat(self.J_e, self.H_bm)
         self.J_solver = MinNormSolver(self.J_e)
         # H_bm in the null space of J_e: B = H_bm Q_2 with J_e^T = Q [R; 0] (linalg.MinNormSolver)
@@ -110,6 +111,18 @@ class _Quantities:
         self.spring = (np.diag(model.base_damping) @ self.v_b
                        + np.diag(model.base_stiffness) @ (q[:k] - model.q_rest[:k]))
 
+    def _coupling_rate(self, pf):
+        """``(d/dt H_bm) qdot``: the derivative along ``v`` of ``H_bm u`` with ``u = [0; qdot]``
+        held, ``H_bm u`` taken from the RNEA at zero velocity (``rnea(q, 0, u) = M u + g``)
+        rather than from the whole CRBA: an O(n) recursion to differentiate (jemrms_sfa: 1,282
+        operations against 2,379 beside the other terms; the same value).  For a small model the
+        CRBA's derivative shares more with the rest of the law: see :func:`derive_control`."""
+        k, nv = self.model.k, self.model.nv
+        u = ca.vertcat(ca.SX.zeros(k), self.qdot)
+        zero = ca.SX.zeros(nv)
+        H_bm_u = pf["rnea"](self.q, zero, u)[:k] - pf["rnea"](self.q, zero, zero)[:k]
+        return ca.jtimes(H_bm_u, self.q, self.v)
+
     def _reference(self, ref, gains, p, R, J_w, to_base, rows):
         p_d, R_d = ref[0:3], ca.reshape(ref[3:12], 3, 3)
         V_d, A_d = ref[12:18], ref[18:24]
@@ -122,12 +135,14 @@ class _Quantities:
         model, k = self.model, self.model.k
         if model.control.mc_momentum == "coupling":
             self.H_mom = self.H_bm
+            self.L_mom = ca.mtimes(self.H_mom, self.qdot)
+            self.Hmomdot_qdot = self.Hbmdot_qdot
         else:
             _, Jcom, mass = pf["subtree"](self.q)
             rows = [_AXES.index(a) for a in model.control.mc_momentum]
             self.H_mom = (mass * ca.mtimes(R_b.T, Jcom[:, k:]))[rows, :]
-        self.L_mom = ca.mtimes(self.H_mom, self.qdot)
-        self.Hmomdot_qdot = ca.jtimes(self.L_mom, self.q, self.v)
+            self.L_mom = ca.mtimes(self.H_mom, self.qdot)
+            self.Hmomdot_qdot = ca.jtimes(self.L_mom, self.q, self.v)
 
     def task_rhs(self, vdot_b):
         """Right-hand side of ``J_e qddot = rhs`` (eq. 14) for a base acceleration."""
@@ -203,16 +218,21 @@ def derive_control(model, pin_functions):
         ``ctrl_vs``, ``ctrl_vs_off``, ``ctrl_mc``, each named ``<model>_ctrl_<mode>``.
     """
     syms = {name: ca.SX.sym(name, size) for name, size in input_layout(model)}
-    Q = _Quantities(model, pin_functions, syms)
+    names_in = [name for name, _ in input_layout(model)]
+    names_out = [name for name, _ in output_layout(model)]
     laws = {}
-    for mode in MODES:
-        vdot_b, qddot_r = _resolve_base_acceleration(Q, lambda a, m=mode: _qddot_r(Q, m, syms, a), syms)
-        tau = (ca.mtimes(Q.H_m, qddot_r) + Q.c_m + np.diag(model.arm_damping) @ Q.qdot
-               + ca.mtimes(Q.H_bm.T, vdot_b))
-        outputs = {"tau": tau, "qddot_r": qddot_r, "vdot_b": vdot_b, "detA": Q.detA, "momentum": Q.L_mom}
-        names_in = [name for name, _ in input_layout(model)]
-        names_out = [name for name, _ in output_layout(model)]
-        laws[f"ctrl_{mode}"] = ca.Function(
-            f"{model.name}_ctrl_{mode}", [syms[n] for n in names_in],
-            [ca.densify(outputs[n]) for n in names_out], names_in, names_out, {"cse": True})
+    # (d/dt H_bm) qdot two ways (the same value): each law keeps the one with fewer operations.
+    for rate in ("rnea", "crba"):
+        Q = _Quantities(model, pin_functions, syms, coupling_rate=rate)
+        for mode in MODES:
+            vdot_b, qddot_r = _resolve_base_acceleration(Q, lambda a, m=mode: _qddot_r(Q, m, syms, a), syms)
+            tau = (ca.mtimes(Q.H_m, qddot_r) + Q.c_m + np.diag(model.arm_damping) @ Q.qdot
+                   + ca.mtimes(Q.H_bm.T, vdot_b))
+            outputs = {"tau": tau, "qddot_r": qddot_r, "vdot_b": vdot_b, "detA": Q.detA, "momentum": Q.L_mom}
+            law = ca.Function(
+                f"{model.name}_ctrl_{mode}", [syms[n] for n in names_in],
+                [ca.densify(outputs[n]) for n in names_out], names_in, names_out, {"cse": True})
+            key = f"ctrl_{mode}"
+            if key not in laws or law.n_instructions() < laws[key].n_instructions():
+                laws[key] = law
     return laws
