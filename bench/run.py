@@ -463,8 +463,7 @@ def render_doc(result):
       "`bench/notes.md`). `make bench BENCH_REPEATS=101` for more samples; "
       "`.venv/bin/python bench/run.py --help` for the other options (processes, batch length, "
       "`--quick`); `.venv/bin/python bench/run.py --measure-setup` remeasures the set-up from "
-      "scratch; `.venv/bin/python bench/det_via_qr.py` reproduces the evidence for the det A "
-      "change. The smoke test is `tests/test_bench.py` (skipped until `make bench-build` has run).")
+      "scratch. The smoke test is `tests/test_bench.py` (skipped until `make bench-build` has run).")
     return "\n".join(L) + "\n"
 
 
