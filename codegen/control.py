@@ -25,7 +25,8 @@ The laws (section 2 of the SPEC; eq. N are the paper's):
   tip Jacobian; for a translating base this is exactly ``Vdot_r - Jdot_e qdot - Vdot_b``;
 * VS (eqs. 12, 14, 19, 21): ``qddot_r = J_e^+ rhs + P_Je zeta``,
   ``zeta = (H_bm P_Je)^+ (F_r - Hdot_bm qdot [+ H_bm J_e^+ Jdot_e qdot, eq. 37])``,
-  ``F_r = K_vs v_b``; computed as ``P H^T (H P H^T)^{-1} w`` (equal to ``P (H P)^+ w`` for a
+  ``F_r = K_vs v_b``; computed as ``Q_2 (H Q_2)^+ w`` with ``J_e^T = Q [R; 0]`` (Givens) and
+  ``Q_2`` the last ``n - m`` columns of ``Q`` (equal to ``P (H P)^+ w``, ``P = Q_2 Q_2^T``, for a
   full-rank ``H P``), or as ``beta n w`` with ``beta = 1/det A`` (eq. 26);
 * VS off: the null-space term removed (``beta = 0``, eq. 26);
 * MC (eqs. 13, 16, 28-32, 38): ``qddot_r = A_mc^+ ([rhs_mc; F_r - Hdot_mom qdot])`` with the
@@ -74,7 +75,7 @@ def output_layout(model):
 class _Quantities:
     """The model quantities every mode needs, as SX expressions of the inputs."""
 
-    def __init__(self, model, pf, syms):
+    def __init__(self, model, pf, syms, coupling_rate="rnea"):
         k, n = model.k, model.n
         self.model = model
         q, v = syms["q_all"], syms["v_all"]
@@ -93,15 +94,34 @@ class _Quantities:
         still = ca.vertcat(ca.SX.zeros(k), self.qdot)
         self.drift_still = ca.mtimes(to_base, pf[f"frame_{model.ee_frame}"](q, still)[4])[rows]
         self.Jedot_qdot = ca.jtimes(ca.mtimes(self.J_e, self.qdot), q, v)
-        self.Hbmdot_qdot = ca.jtimes(ca.mtimes(self.H_bm, self.qdot), q, v)
+        self.Hbmdot_qdot = (self._coupling_rate(pf) if coupling_rate == "rnea"
+                            else ca.jtimes(ca.mtimes(self.H_bm, self.qdot), q, v))
         self.A = ca.vertcat(self.J_e, self.H_bm)
-        self.detA = signed_det(self.A) if self.A.size1() == self.A.size2() \
-            else signed_det(ca.mtimes(self.A, self.A.T))
         self.J_solver = MinNormSolver(self.J_e)
+        # H_bm in the null space of J_e: B = H_bm Q_2 with J_e^T = Q [R; 0] (linalg.MinNormSolver)
+        self.B = self.J_solver.complement(self.H_bm)
+        if self.A.size1() == self.A.size2():
+            # A Q = [[R^T, 0], [H_bm Q_1, B]] and det Q = +1: det A = det R det B, from the
+            # factorisation the laws already have (the same det A as a QR of A, to rounding)
+            self.detA = self.J_solver.det_r() * signed_det(self.B)
+        else:
+            self.detA = signed_det(ca.mtimes(self.A, self.A.T))
         self._reference(syms["ref"], syms["gains"], p, R, J_w, to_base, rows)
         self._momentum(pf, R_b)
         self.spring = (np.diag(model.base_damping) @ self.v_b
                        + np.diag(model.base_stiffness) @ (q[:k] - model.q_rest[:k]))
+
+    def _coupling_rate(self, pf):
+        """``(d/dt H_bm) qdot``: the derivative along ``v`` of ``H_bm u`` with ``u = [0; qdot]``
+        held, ``H_bm u`` taken from the RNEA at zero velocity (``rnea(q, 0, u) = M u + g``)
+        rather than from the whole CRBA: an O(n) recursion to differentiate (jemrms_sfa: 1,282
+        operations against 2,379 beside the other terms; the same value).  For a small model the
+        CRBA's derivative shares more with the rest of the law: see :func:`derive_control`."""
+        k, nv = self.model.k, self.model.nv
+        u = ca.vertcat(ca.SX.zeros(k), self.qdot)
+        zero = ca.SX.zeros(nv)
+        H_bm_u = pf["rnea"](self.q, zero, u)[:k] - pf["rnea"](self.q, zero, zero)[:k]
+        return ca.jtimes(H_bm_u, self.q, self.v)
 
     def _reference(self, ref, gains, p, R, J_w, to_base, rows):
         p_d, R_d = ref[0:3], ca.reshape(ref[3:12], 3, 3)
@@ -115,12 +135,14 @@ class _Quantities:
         model, k = self.model, self.model.k
         if model.control.mc_momentum == "coupling":
             self.H_mom = self.H_bm
+            self.L_mom = ca.mtimes(self.H_mom, self.qdot)
+            self.Hmomdot_qdot = self.Hbmdot_qdot
         else:
             _, Jcom, mass = pf["subtree"](self.q)
             rows = [_AXES.index(a) for a in model.control.mc_momentum]
             self.H_mom = (mass * ca.mtimes(R_b.T, Jcom[:, k:]))[rows, :]
-        self.L_mom = ca.mtimes(self.H_mom, self.qdot)
-        self.Hmomdot_qdot = ca.jtimes(self.L_mom, self.q, self.v)
+            self.L_mom = ca.mtimes(self.H_mom, self.qdot)
+            self.Hmomdot_qdot = ca.jtimes(self.L_mom, self.q, self.v)
 
     def task_rhs(self, vdot_b):
         """Right-hand side of ``J_e qddot = rhs`` (eq. 14) for a base acceleration."""
@@ -134,9 +156,12 @@ def _nullspace_term(Q, w):
     if Q.model.control.nullspace == "beta_n":
         nvec = cofactor_null_vector(Q.J_e)
         return nvec * (w / ca.dot(Q.H_bm.T, nvec))
-    H = Q.H_bm
-    PHt = H.T - Q.J_solver.solve(ca.mtimes(Q.J_e, H.T))
-    return ca.mtimes(PHt, solve_square(ca.mtimes(H, PHt), w))
+    # P_Je = Q_2 Q_2^T and H_bm P_Je = B Q_2^T with B = H_bm Q_2 (k x (n - m)), so
+    # P_Je (H_bm P_Je)^+ w = Q_2 B^+ w: a k x k solve when A is square (B^+ = B^-1), no product
+    # with J_e and no normal equations (the conditioning of B, not of B B^T = H_bm P_Je H_bm^T).
+    B = Q.B
+    y = solve_square(B, w) if B.size1() == B.size2() else MinNormSolver(B).solve(w)
+    return Q.J_solver.from_complement(y)
 
 
 def _qddot_r(Q, mode, syms, vdot_b):
@@ -193,16 +218,21 @@ def derive_control(model, pin_functions):
         ``ctrl_vs``, ``ctrl_vs_off``, ``ctrl_mc``, each named ``<model>_ctrl_<mode>``.
     """
     syms = {name: ca.SX.sym(name, size) for name, size in input_layout(model)}
-    Q = _Quantities(model, pin_functions, syms)
+    names_in = [name for name, _ in input_layout(model)]
+    names_out = [name for name, _ in output_layout(model)]
     laws = {}
-    for mode in MODES:
-        vdot_b, qddot_r = _resolve_base_acceleration(Q, lambda a, m=mode: _qddot_r(Q, m, syms, a), syms)
-        tau = (ca.mtimes(Q.H_m, qddot_r) + Q.c_m + np.diag(model.arm_damping) @ Q.qdot
-               + ca.mtimes(Q.H_bm.T, vdot_b))
-        outputs = {"tau": tau, "qddot_r": qddot_r, "vdot_b": vdot_b, "detA": Q.detA, "momentum": Q.L_mom}
-        names_in = [name for name, _ in input_layout(model)]
-        names_out = [name for name, _ in output_layout(model)]
-        laws[f"ctrl_{mode}"] = ca.Function(
-            f"{model.name}_ctrl_{mode}", [syms[n] for n in names_in],
-            [ca.densify(outputs[n]) for n in names_out], names_in, names_out, {"cse": True})
+    # (d/dt H_bm) qdot two ways (the same value): each law keeps the one with fewer operations.
+    for rate in ("rnea", "crba"):
+        Q = _Quantities(model, pin_functions, syms, coupling_rate=rate)
+        for mode in MODES:
+            vdot_b, qddot_r = _resolve_base_acceleration(Q, lambda a, m=mode: _qddot_r(Q, m, syms, a), syms)
+            tau = (ca.mtimes(Q.H_m, qddot_r) + Q.c_m + np.diag(model.arm_damping) @ Q.qdot
+                   + ca.mtimes(Q.H_bm.T, vdot_b))
+            outputs = {"tau": tau, "qddot_r": qddot_r, "vdot_b": vdot_b, "detA": Q.detA, "momentum": Q.L_mom}
+            law = ca.Function(
+                f"{model.name}_ctrl_{mode}", [syms[n] for n in names_in],
+                [ca.densify(outputs[n]) for n in names_out], names_in, names_out, {"cse": True})
+            key = f"ctrl_{mode}"
+            if key not in laws or law.n_instructions() < laws[key].n_instructions():
+                laws[key] = law
     return laws
