@@ -140,7 +140,9 @@ def jemrms_sim_b(run):
         Outcome("sim_b_decay", (run.ref,),
                 "VS after 15 s drives the deflection towards zero: peak macro deflection over the last "
                 "5 s smaller than over 15-20 s",
-                f"{np.degrees(late):.3g} deg (35-40 s) vs {np.degrees(middle):.3g} deg (15-20 s)", late < middle),
+                (f"{np.degrees(late):.3g} deg (35-40 s) vs {np.degrees(middle):.3g} deg (15-20 s)"
+                 if np.isfinite(late) else f"no 35-40 s: the run ended at {run.metrics['final_time']:.3f} s"),
+                bool(late < middle)),
     ]
 
 
