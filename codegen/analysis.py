@@ -45,6 +45,7 @@ import scipy.linalg as sla
 
 from . import lmi
 from .control import MODES, REF_SIZE, derive_control, input_layout
+from .logs import LOG_MODES
 from .paths import OUT_DIR
 
 #: Default number of points frozen along a run (more are added near the switchings and |det A|'s
@@ -58,8 +59,7 @@ DEFAULT_ZETA_MIN = 0.01
 #: models, against a tolerance of 3e-5 to 5e-4).
 MARGINAL_REL = 1e-6
 GROUPS = ("base", "tip", "self")
-_MODE_INDEX = {"vs": 0, "vs_off": 1, "mc": 2}
-_MODE_NAMES = {v: k for k, v in _MODE_INDEX.items()}
+_MODE_INDEX = {name: i for i, name in enumerate(LOG_MODES)}
 
 
 def _vee_skew(R):
@@ -386,7 +386,7 @@ def switching_rows(run):
     of the new mode (the supervisor decided at ``row - 1``)."""
     modes = run["mode"].astype(int)
     rows = np.flatnonzero(np.diff(modes)) + 1
-    return [(int(r), _MODE_NAMES[int(modes[r - 1])], _MODE_NAMES[int(modes[r])]) for r in rows]
+    return [(int(r), LOG_MODES[int(modes[r - 1])], LOG_MODES[int(modes[r])]) for r in rows]
 
 
 def valid_rows(run):
@@ -431,7 +431,7 @@ class _Points:
 
     def __getitem__(self, r):
         run = self.run
-        return OperatingPoint(row=int(r), t=float(run.t[r]), mode=_MODE_NAMES[int(run["mode"][r])],
+        return OperatingPoint(row=int(r), t=float(run.t[r]), mode=LOG_MODES[int(run["mode"][r])],
                               q=self.Q[r], v=self.V[r], ref=self.refs[r], mom_hold=self.held[r],
                               vdot_b=self.vdb[r], detA=float(run["detA"][r]), status=int(run["status"][r]))
 

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .logs import LOG_MODES
 from .model import load_model
 
 
@@ -61,7 +62,7 @@ def det_sign_changes(run):
 def momentum_hold(run):
     """Largest relative drift of the held momentum over the MC steps of a run."""
     mode = run["mode"]
-    inside = np.flatnonzero(mode == 2)
+    inside = np.flatnonzero(mode == LOG_MODES.index("mc"))
     if len(inside) == 0:
         return float("inf")
     p = run.stack("momentum")

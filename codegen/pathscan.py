@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from .compiled import load_compiled
-from .logs import OUT_DIR, load_run
+from .logs import LOG_MODES, OUT_DIR, load_run
 from .model import load_model
 
 _STEPS = 4000
@@ -81,7 +81,7 @@ def format_table(rows):
     return "\n".join(lines)
 
 
-_MODE_NAMES = ("VS", "VS off", "MC")
+_MODE_LABELS = {"vs": "VS", "vs_off": "VS off", "mc": "MC"}
 
 
 def scan_run(ref, every=1.0, out_dir=OUT_DIR):
@@ -100,7 +100,7 @@ def scan_run(ref, every=1.0, out_dir=OUT_DIR):
         ``t``, ``mode`` (name), ``detA``, ``hadamard``, ``authority`` (see codegen/symbolic.py).
     """
     if not every > 0.0:
-        raise ValueError(f"--every must be a positive number of seconds, got {every}")
+        raise ValueError(f"every must be a positive number of seconds, got {every}")
     run = load_run(ref, out_dir)
     f = load_compiled(ref.split("/")[0])
     t, q, mode = run["t"], run.stack("q"), run["mode"]
@@ -108,8 +108,8 @@ def scan_run(ref, every=1.0, out_dir=OUT_DIR):
     rows = []
     for i in picks:
         d, h, a = (float(np.asarray(x).ravel()[0]) for x in f["measures"](q[i]))
-        rows.append({"t": float(t[i]), "mode": _MODE_NAMES[int(mode[i])], "detA": d, "hadamard": h,
-                     "authority": a})
+        label = _MODE_LABELS[LOG_MODES[int(mode[i])]]
+        rows.append({"t": float(t[i]), "mode": label, "detA": d, "hadamard": h, "authority": a})
     return rows
 
 

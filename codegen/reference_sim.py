@@ -7,10 +7,10 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from .logs import LOG_MODES
 from .reference import ReferenceController
 
-MODES = {"vs": 0, "vs_off": 1, "mc": 2}
-_MODE_NAMES = {v: k for k, v in MODES.items()}
+MODES = {name: i for i, name in enumerate(LOG_MODES)}
 
 
 class Quintic:
@@ -142,7 +142,7 @@ class ReferenceLoop:
             t = step * dt
             ref = self._reference(t)
             mode = self.mode
-            out = self.ctrl.evaluate(_MODE_NAMES[mode], self.q, self.v, ref, self.mom_hold,
+            out = self.ctrl.evaluate(LOG_MODES[mode], self.q, self.v, ref, self.mom_hold,
                                      self.gains, self.vdot[:k])
             tau = np.clip(out["tau"], -limit, limit)
             for key, value in (("t", t), ("mode", mode), ("q", self.q), ("v", self.v), ("tau", tau),
