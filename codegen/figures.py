@@ -48,6 +48,16 @@ def _tip_velocity(run, axis):
     return np.gradient(run[f"tip_{axis}"], run.t)
 
 
+def _finish(fig, axes, title):
+    """Time axis on the bottom row, the runs' legend in the first panel, the title."""
+    for ax in axes[-1]:
+        ax.set_xlabel("time (s)")
+    axes[0, 0].legend(loc="best", fontsize=8)
+    fig.suptitle(title)
+    fig.tight_layout()
+    return fig
+
+
 def planar_comparison(runs, title):
     """Figs. 5-8: two planar runs overlaid, neighbourhoods shaded (red: first run, blue: second).
 
@@ -69,12 +79,7 @@ def planar_comparison(runs, title):
         ]
         for ax, (values, ylabel, scale, robust) in zip(axes.ravel(), panels):
             _plot(ax, runs, values, ylabel, scale, robust)
-    for ax in axes[-1]:
-        ax.set_xlabel("time (s)")
-    axes[0, 0].legend(loc="best", fontsize=8)
-    fig.suptitle(title)
-    fig.tight_layout()
-    return fig
+    return _finish(fig, axes, title)
 
 
 def jemrms_comparison(runs, d_max, title):
@@ -96,12 +101,7 @@ def jemrms_comparison(runs, d_max, title):
     for sign in (1, -1):
         det_ax.axhline(sign * d_max, color="k", ls=":", lw=0.8)
     det_ax.set_ylim(-8 * d_max, 12 * d_max)
-    for ax in axes[-1]:
-        ax.set_xlabel("time (s)")
-    axes[0, 0].legend(loc="best", fontsize=8)
-    fig.suptitle(title)
-    fig.tight_layout()
-    return fig
+    return _finish(fig, axes, title)
 
 
 def _planar_kinematics(model):
