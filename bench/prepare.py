@@ -31,7 +31,7 @@ def _conditions(ref, q):
     H = M[:k, k:]
     P = np.eye(model.n) - np.linalg.pinv(J) @ J
     keep = [model.task.index(c) for c in model.control.mc_task]
-    A_mc = np.vstack([J[keep], ref._momentum_map(q)])
+    A_mc = np.vstack([J[keep], ref.momentum_map(q)])
     return np.linalg.cond(J), np.linalg.cond(H @ P @ H.T), np.linalg.cond(A_mc)
 
 

@@ -97,7 +97,8 @@ def build_parser():
     p.add_argument("--samples", type=int, default=11, help="rows of the table (default: 11)")
     p.set_defaults(run=_cmd_path_scan)
 
-    p = sub.add_parser("run-scan", help="det A and the scale-aware measures along a logged run")
+    p = sub.add_parser("run-scan",
+                       help="det A, the scale-aware measures and the MC authority along a logged run")
     p.add_argument("scenario", metavar="SCENARIO", help="<model>/<name>, run before by `fbm simulate`")
     p.add_argument("--every", type=_positive_seconds, default=1.0, help="seconds between rows (default: 1)")
     p.set_defaults(run=_cmd_run_scan)

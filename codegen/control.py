@@ -43,10 +43,10 @@ import casadi as ca
 import numpy as np
 
 from .linalg import MinNormSolver, cofactor_null_vector, signed_det, solve_square
+from .symbolic import momentum_matrix
 
 MODES = ("vs", "vs_off", "mc")
 REF_SIZE = 24
-_AXES = ("x", "y", "z")
 
 
 def _blockdiag(R):
@@ -132,17 +132,10 @@ class _Quantities:
         self.Vdot_r = ca.mtimes(to_base, Vdot_r)[rows]
 
     def _momentum(self, pf, R_b):
-        model, k = self.model, self.model.k
-        if model.control.mc_momentum == "coupling":
-            self.H_mom = self.H_bm
-            self.L_mom = ca.mtimes(self.H_mom, self.qdot)
-            self.Hmomdot_qdot = self.Hbmdot_qdot
-        else:
-            _, Jcom, mass = pf["subtree"](self.q)
-            rows = [_AXES.index(a) for a in model.control.mc_momentum]
-            self.H_mom = (mass * ca.mtimes(R_b.T, Jcom[:, k:]))[rows, :]
-            self.L_mom = ca.mtimes(self.H_mom, self.qdot)
-            self.Hmomdot_qdot = ca.jtimes(self.L_mom, self.q, self.v)
+        self.H_mom = momentum_matrix(self.model, pf, self.q, self.H_bm, R_b)
+        self.L_mom = ca.mtimes(self.H_mom, self.qdot)
+        self.Hmomdot_qdot = (self.Hbmdot_qdot if self.model.control.mc_momentum == "coupling"
+                             else ca.jtimes(self.L_mom, self.q, self.v))
 
     def task_rhs(self, vdot_b):
         """Right-hand side of ``J_e qddot = rhs`` (eq. 14) for a base acceleration."""

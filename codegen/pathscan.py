@@ -97,7 +97,8 @@ def scan_run(ref, every=1.0, out_dir=OUT_DIR):
     Returns
     -------
     list of dict
-        ``t``, ``mode`` (name), ``detA``, ``hadamard``, ``authority`` (see codegen/symbolic.py).
+        ``t``, ``mode`` (name), ``detA``, ``hadamard``, ``authority``, ``mc_authority`` (see
+        codegen/symbolic.py).
     """
     if not every > 0.0:
         raise ValueError(f"every must be a positive number of seconds, got {every}")
@@ -107,16 +108,17 @@ def scan_run(ref, every=1.0, out_dir=OUT_DIR):
     picks = sorted(set(np.searchsorted(t, np.arange(0.0, t[-1], every) - 1e-9)) | {len(t) - 1})
     rows = []
     for i in picks:
-        d, h, a = (float(np.asarray(x).ravel()[0]) for x in f["measures"](q[i]))
+        d, h, a, a_mc = (float(np.asarray(x).ravel()[0]) for x in f["measures"](q[i]))
         label = _MODE_LABELS[LOG_MODES[int(mode[i])]]
-        rows.append({"t": float(t[i]), "mode": label, "detA": d, "hadamard": h, "authority": a})
+        rows.append({"t": float(t[i]), "mode": label, "detA": d, "hadamard": h, "authority": a,
+                     "mc_authority": a_mc})
     return rows
 
 
 def format_run_table(rows):
     """A Markdown table of :func:`scan_run`'s rows."""
-    lines = ["| t (s) | mode | det A | hadamard | authority |", "|---|---|---|---|---|"]
+    lines = ["| t (s) | mode | det A | hadamard | authority | MC authority |", "|---|---|---|---|---|---|"]
     for r in rows:
         lines.append(f"| {r['t']:.3f} | {r['mode']} | {r['detA']:+.3e} | {r['hadamard']:+.2e} | "
-                     f"{r['authority']:.3g} |")
+                     f"{r['authority']:.3g} | {r['mc_authority']:.3g} |")
     return "\n".join(lines)

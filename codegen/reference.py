@@ -89,7 +89,8 @@ class ReferenceController:
         qdot = v[k:]
         return (_blockdiag(dRt) @ J_w[:, k:] @ qdot + _blockdiag(R_b.T) @ dJ_w[:, k:] @ qdot)[self.rows]
 
-    def _momentum_map(self, q):
+    def momentum_map(self, q):
+        """``H_mom``: the momentum the MC law holds is ``H_mom qdot`` (numeric Pinocchio)."""
         model, k = self.model, self.model.k
         if model.control.mc_momentum == "coupling":
             return self._mass(q)[:k, k:]
@@ -100,7 +101,7 @@ class ReferenceController:
         rows = [_AXES.index(a) for a in model.control.mc_momentum]
         return (mass * R_b.T @ Jsub[:, k:])[rows]
 
-    def _momentum_map_dot_qdot(self, q, v):
+    def momentum_map_dot_qdot(self, q, v):
         if self.model.control.mc_momentum == "coupling":
             return self._Mdot(q, v)[: self.model.k, self.model.k:] @ v[self.model.k:]
         # No Pinocchio algorithm gives the rate of a subtree's momentum map: fourth-order
@@ -108,7 +109,7 @@ class ReferenceController:
         h, qdot = 1e-3, v[self.model.k:]
 
         def central(step):
-            return (self._momentum_map(q + step * v) - self._momentum_map(q - step * v)) / (2 * step)
+            return (self.momentum_map(q + step * v) - self.momentum_map(q - step * v)) / (2 * step)
         return ((4 * central(h / 2) - central(h)) / 3) @ qdot
 
     # -- the law ----------------------------------------------------------------------------
@@ -144,7 +145,7 @@ class ReferenceController:
         Hbmdot_qdot = self._Mdot(q, v)[:k, k:] @ v[k:]
         A = np.vstack([J_e, H_bm])
         detA = np.linalg.det(A) if A.shape[0] == A.shape[1] else np.linalg.det(A @ A.T)
-        L_mom = self._momentum_map(q) @ v[k:]
+        L_mom = self.momentum_map(q) @ v[k:]
 
         if model.control.base_acceleration == "neglect":
             drift_still = (to_base @ self._drift_still_base(q, v))[self.rows]
@@ -184,11 +185,11 @@ class ReferenceController:
         if mode == "mc":
             k_mom = model.control.momentum_rows(k)
             keep = [model.task.index(x) for x in model.control.mc_task]
-            H_mom = self._momentum_map(c["q"])
+            H_mom = self.momentum_map(c["q"])
             F_r = c["gains"][12 + k:12 + k + k_mom] * (c["mom_hold"] - c["L_mom"])
             A_mc = np.vstack([c["J_e"][keep], H_mom])
             return np.linalg.pinv(A_mc) @ np.concatenate(
-                [rhs[keep], F_r - self._momentum_map_dot_qdot(c["q"], c["v"])])
+                [rhs[keep], F_r - self.momentum_map_dot_qdot(c["q"], c["v"])])
         qddot = J_pinv @ rhs
         if mode == "vs":
             w = c["gains"][12:12 + k] * c["v"][:k] - c["Hbmdot_qdot"]

@@ -16,7 +16,13 @@ Conventions (they are also written into every manifest):
   (``a_i`` the rows of ``A``; dimensionless, in [-1, 1], blind to the units of each row) and
   ``authority = det(H_bm P_Je H_bm^T)^(1/2k)`` (the geometric mean of the singular values of
   ``H_bm P_Je``: the load force the reaction null space can produce per unit null-space
-  acceleration), from ``det(A A^T) = det(J_e J_e^T) det(H_bm P_Je H_bm^T)``.
+  acceleration), from ``det(A A^T) = det(J_e J_e^T) det(H_bm P_Je H_bm^T)``; and
+  ``mc_authority``, the same for the MC law's matrix ``A_mc = [J_e (kept rows); H_mom]``:
+  ``det(H_mom P H_mom^T)^(1/2 k_mom)`` with ``P`` the null-space projector of the kept tip rows.
+  It goes to zero where MC loses the momentum it holds (a rank loss of ``A_mc``, the MC law's own
+  singularity), which ``det A`` does not see.
+* ``H_mom`` (:func:`momentum_matrix`) maps ``qdot`` to the momentum MC holds: ``H_bm`` itself, or
+  the rows of the manipulator subtree's linear momentum in the ``je_frame`` (eq. 38).
 * ``L_bm = H_bm qdot`` is the manipulator momentum conjugate to the flexible coordinates (eq. 4);
   its time derivative is the load force ``F_bm = H_bm qddot + Hdot_bm qdot`` (eq. 3).
 * ``fd`` is the forward dynamics of eq. 1: Pinocchio's ABA with the generalised force
@@ -32,6 +38,8 @@ import numpy as np
 
 from .linalg import gram_det, gram_det_of_rows, signed_det
 
+_AXES = ("x", "y", "z")
+
 
 @dataclass(frozen=True)
 class Term:
@@ -46,6 +54,26 @@ class Term:
 def _blockdiag_rotation(R):
     Z = ca.SX.zeros(3, 3)
     return ca.vertcat(ca.horzcat(R, Z), ca.horzcat(Z, R))
+
+
+def momentum_matrix(model, pin_functions, q, H_bm, R_b):
+    """``H_mom``, the map from ``qdot`` to the momentum the MC law holds (k_mom x n).
+
+    ``H_bm`` for ``mc_momentum = "coupling"``; otherwise the named rows of the manipulator
+    subtree's linear momentum ``m_sub R_b^T J_com,sub``, in the ``je_frame`` (rotation ``R_b``).
+    """
+    if model.control.mc_momentum == "coupling":
+        return H_bm
+    _, J_com, mass = pin_functions["subtree"](q)
+    rows = [_AXES.index(a) for a in model.control.mc_momentum]
+    return (mass * ca.mtimes(R_b.T, J_com[:, model.k:]))[rows, :]
+
+
+def _mc_authority(model, J_e, H_mom):
+    """``det(H_mom P H_mom^T)^(1/2 k_mom)``, ``P`` the null-space projector of MC's tip rows."""
+    J_keep = J_e[[model.task.index(c) for c in model.control.mc_task], :]
+    gram = gram_det_of_rows(ca.vertcat(J_keep, H_mom)) / gram_det_of_rows(J_keep)
+    return gram ** (1.0 / (2 * H_mom.size1()))
 
 
 def derive(model, pin_functions):
@@ -83,6 +111,7 @@ def derive(model, pin_functions):
         row_norms = row_norms * ca.norm_2(A[i, :])
     gram_A = detA * detA if A.size1() == A.size2() else detA
     authority = (gram_A / gram_det_of_rows(J_e)) ** (1.0 / (2 * model.k))
+    mc_authority = _mc_authority(model, J_e, momentum_matrix(model, pin_functions, q, H_bm, base_R))
 
     q_b, v_b = q[:k], v[:k]
     spring = -np.diag(model.base_stiffness) @ (q_b - model.q_rest[:k]) - np.diag(model.base_damping) @ v_b
@@ -103,8 +132,9 @@ def derive(model, pin_functions):
         Term("A", (("q_all", q),), (("A", A),), "dual task matrix [J_e; H_bm]"),
         Term("detA", (("q_all", q),), (("detA", detA),), "dynamic-singularity measure"),
         Term("measures", (("q_all", q),),
-             (("detA", detA), ("hadamard", detA / row_norms), ("authority", authority)),
-             "det A and two scale-aware singularity measures"),
+             (("detA", detA), ("hadamard", detA / row_norms), ("authority", authority),
+              ("mc_authority", mc_authority)),
+             "det A, two scale-aware singularity measures and the MC law's momentum authority"),
         Term("Jcom", (("q_all", q),), (("Jcom", pin_functions["com"](q, v)[2]),),
              "whole-system centre-of-mass Jacobian, world frame"),
         Term("Lbm", (("q_all", q), ("v_all", v)), (("L_bm", ca.mtimes(H_bm, qdot)),),

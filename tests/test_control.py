@@ -111,7 +111,7 @@ def test_mc_commands_the_momentum_rate(model, symbolic, reference):
     for inputs in random_control_inputs(model, 32):
         q, v = inputs["q_all"], inputs["v_all"]
         out = _call(symbolic["ctrl_mc"], inputs)
-        H_mom = reference._momentum_map(q)
-        rate = H_mom @ out["qddot_r"] + reference._momentum_map_dot_qdot(q, v)
+        H_mom = reference.momentum_map(q)
+        rate = H_mom @ out["qddot_r"] + reference.momentum_map_dot_qdot(q, v)
         expected = inputs["gains"][12 + k:12 + k + k_mom] * (inputs["mom_hold"] - out["momentum"])
         assert_rel(rate, expected, 1e-8, "momentum rate")

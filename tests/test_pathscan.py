@@ -8,6 +8,7 @@ import pytest
 from codegen.model import load_model
 from codegen.logs import load_run
 from codegen.pathscan import format_run_table, format_table, scan_path, scan_run
+from codegen.reference import ReferenceController
 from conftest import NumericReference
 
 
@@ -41,10 +42,11 @@ def test_run_scan_follows_the_log_and_agrees_with_numpy(scenario_out):
     run = load_run("jemrms_sfa/sim_b", scenario_out)
     assert [r["t"] for r in rows[:-1]] == pytest.approx(np.arange(0.0, run["t"][-1], 2.0), abs=1e-9)
     assert rows[-1]["t"] == run["t"][-1]
-    numeric = NumericReference(model)
+    numeric, reference = NumericReference(model), ReferenceController(model)
     for r in rows:
         i = int(np.searchsorted(run["t"], r["t"] - 1e-9))
-        A = numeric.A(run.stack("q")[i])
+        q = run.stack("q")[i]
+        A = numeric.A(q)
         det = np.linalg.det(A)
         assert r["mode"] == ("VS", "VS off", "MC")[int(run["mode"][i])]
         assert r["detA"] == pytest.approx(det, rel=1e-9)
@@ -52,6 +54,9 @@ def test_run_scan_follows_the_log_and_agrees_with_numpy(scenario_out):
         P = np.eye(model.n) - np.linalg.pinv(A[:6]) @ A[:6]
         authority = np.linalg.det(A[6:] @ P @ A[6:].T) ** (1.0 / (2 * model.k))
         assert r["authority"] == pytest.approx(authority, rel=1e-8)
+        H_mom = reference.momentum_map(q)           # eq. 38: the whole tip is kept in MC
+        mc_authority = np.linalg.det(H_mom @ P @ H_mom.T) ** (1.0 / (2 * len(H_mom)))
+        assert r["mc_authority"] == pytest.approx(mc_authority, rel=1e-8)
     assert "| t (s) | mode |" in format_run_table(rows)
 
 

@@ -6,6 +6,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from codegen.reference import ReferenceController
 from conftest import assert_rel, random_states
 
 RTOL = 1e-12
@@ -151,15 +152,21 @@ def test_momentum_is_the_centre_of_mass_momentum_for_a_translating_base(model, s
 
 def test_scale_aware_measures(model, symbolic, numeric):
     k = model.k
+    reference = ReferenceController(model)
+    keep = [model.task.index(c) for c in model.control.mc_task]
     for q, _, _ in random_states(model, 32):
         A, J, H = numeric.A(q), numeric.Je(q), numeric.Hbm(q)
-        detA, hadamard, authority = (float(x) for x in symbolic["measures"](q))
+        detA, hadamard, authority, mc_authority = (float(x) for x in symbolic["measures"](q))
         det = np.linalg.det(A) if A.shape[0] == A.shape[1] else np.linalg.det(A @ A.T)
         assert_rel(detA, det, 1e-9, "measures.detA")
         assert_rel(hadamard, det / np.prod(np.linalg.norm(A, axis=1)), 1e-9, "hadamard")
         P = np.eye(model.n) - np.linalg.pinv(J) @ J
         assert_rel(authority, np.linalg.det(H @ P @ H.T) ** (1 / (2 * k)), 1e-8, "authority")
         assert abs(hadamard) <= 1.0
+        H_mom, J_keep = reference.momentum_map(q), J[keep]
+        P_keep = np.eye(model.n) - np.linalg.pinv(J_keep) @ J_keep
+        expected = np.linalg.det(H_mom @ P_keep @ H_mom.T) ** (1 / (2 * len(H_mom)))
+        assert_rel(mc_authority, expected, 1e-8, "mc_authority")
 
 
 def test_det_a_sign_is_right_across_a_sign_change(model, symbolic, numeric):
