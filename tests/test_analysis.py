@@ -160,12 +160,17 @@ def test_linearisation_agrees_with_finite_differences_of_the_nonlinear_model(loo
         return _independent_xdot(model, ctrl, data, mode, x, ref, mom, gains, u, w)
 
     def central(fun, z0):
+        # Richardson-extrapolated central differences (fourth order): the plain second-order one
+        # is off by about 2e-7 relative on jemrms_sfa's input matrix
         cols = []
         for j in range(len(z0)):
-            h = 1e-6 * max(1.0, abs(z0[j]))
+            h = 1e-4 * max(1.0, abs(z0[j]))
             e = np.zeros(len(z0))
-            e[j] = h
-            cols.append((fun(z0 + e) - fun(z0 - e)) / (2 * h))
+            e[j] = 1.0
+
+            def diff(step):
+                return (fun(z0 + step * e) - fun(z0 - step * e)) / (2 * step)
+            cols.append((4 * diff(h / 2) - diff(h)) / 3)
         return np.column_stack(cols)
 
     A_fd = central(lambda x: f(x, u0, w0), x0)

@@ -74,8 +74,9 @@ def test_report_shows_every_figure_and_outcome(scenario_out, results):
     assert {o.key for o in listed} == set(results)
 
 
-# jemrms_sfa's outcomes are measured and reported but not reproduced yet (issue 5, docs/outcomes.md)
-REPRODUCED = [key for key in OUTCOME_KEYS if not key.startswith("sim_")]
+# Sim. B's stability after MC is measured and reported but not reproduced (docs/outcomes.md)
+NOT_REPRODUCED = {"sim_b_completes", "sim_b_tip", "sim_b_decay"}
+REPRODUCED = [key for key in OUTCOME_KEYS if key not in NOT_REPRODUCED]
 
 
 @pytest.mark.parametrize("key", REPRODUCED)

@@ -24,12 +24,12 @@
     <limit lower="-4.7124" upper="4.7124" effort="0" velocity="0.5"/>
   </joint>
 
-  <!-- shoulder housing (yaw and pitch joints): 130 kg, cylinder L 0.5 m, r 0.25 m -->
+  <!-- shoulder housing (yaw and pitch joints): 80 kg, cylinder L 0.5 m, r 0.25 m -->
   <link name="jemrms_shoulder">
     <inertial>
       <origin xyz="0 0 0.25" rpy="0 0 0"/>
-      <mass value="130"/>
-      <inertia ixx="4.74" ixy="0" ixz="0" iyy="4.74" iyz="0" izz="4.062"/>
+      <mass value="80"/>
+      <inertia ixx="2.91667" ixy="0" ixz="0" iyy="2.91667" iyz="0" izz="2.5"/>
     </inertial>
   </link>
 
@@ -42,12 +42,12 @@
     <limit lower="-4.7124" upper="4.7124" effort="0" velocity="0.5"/>
   </joint>
 
-  <!-- upper boom (shoulder to elbow): 170 kg, tube L 3.7 m, r 0.2 m -->
+  <!-- upper boom (shoulder to elbow): tube 70 kg, L 3.57 m, r 0.2 m, with the elbow joint housing (102 kg, cylinder L 0.4 m, r 0.25 m) at its distal end -->
   <link name="jemrms_upper_boom">
     <inertial>
-      <origin xyz="1.85 0 0" rpy="0 0 0"/>
-      <mass value="170"/>
-      <inertia ixx="6.8" ixy="0" ixz="0" iyy="197.3" iyz="0" izz="197.3"/>
+      <origin xyz="2.72494 0 0" rpy="0 0 0"/>
+      <mass value="172"/>
+      <inertia ixx="5.9875" ixy="0" ixz="0" iyy="182.986" iyz="0" izz="182.986"/>
     </inertial>
   </link>
 
@@ -55,18 +55,18 @@
   <joint name="jemrms_elbow_pitch" type="revolute">
     <parent link="jemrms_upper_boom"/>
     <child link="mini_base"/>
-    <origin xyz="3.7 0 0" rpy="0 0 0"/>
+    <origin xyz="3.57 0 0" rpy="0 0 0"/>
     <axis xyz="0 -1 0"/>
     <limit lower="-4.7124" upper="4.7124" effort="0" velocity="0.5"/>
   </joint>
 
-  <!-- lower boom (elbow to wrist) with the elbow joint: 210 kg, tube L 3.7 m, r 0.2 m.
+  <!-- lower boom (elbow to wrist): tube 86 kg, L 3.21 m, r 0.2 m, with the stator of JEMRMS joint 4 (172 kg, cylinder L 0.4 m, r 0.25 m) at its distal end.
        The mini part's base: J_m is expressed in this frame (z_4 in Fig. 9) -->
   <link name="mini_base">
     <inertial>
-      <origin xyz="1.85 0 0" rpy="0 0 0"/>
-      <mass value="210"/>
-      <inertia ixx="8.4" ixy="0" ixz="0" iyy="243.8" iyz="0" izz="243.8"/>
+      <origin xyz="2.54167 0 0" rpy="0 0 0"/>
+      <mass value="258"/>
+      <inertia ixx="8.815" ixy="0" ixz="0" iyy="193.724" iyz="0" izz="193.724"/>
     </inertial>
   </link>
 
@@ -76,17 +76,17 @@
   <joint name="jemrms_wrist_pitch" type="revolute">
     <parent link="mini_base"/>
     <child link="jemrms_wrist_pitch_link"/>
-    <origin xyz="3.7 0 0" rpy="0 0 0"/>
+    <origin xyz="3.21 0 0" rpy="0 0 0"/>
     <axis xyz="0 -1 0"/>
     <limit lower="-4.7124" upper="4.7124" effort="1000" velocity="0.5"/>
   </joint>
 
-  <!-- wrist pitch housing: 90 kg, cylinder L 0.6 m, r 0.25 m -->
+  <!-- wrist pitch housing: 59 kg, cylinder L 0.84 m, r 0.25 m -->
   <link name="jemrms_wrist_pitch_link">
     <inertial>
-      <origin xyz="0.3 0 0" rpy="0 0 0"/>
-      <mass value="90"/>
-      <inertia ixx="2.812" ixy="0" ixz="0" iyy="4.106" iyz="0" izz="4.106"/>
+      <origin xyz="0.42 0 0" rpy="0 0 0"/>
+      <mass value="59"/>
+      <inertia ixx="1.84375" ixy="0" ixz="0" iyy="4.39107" iyz="0" izz="4.39107"/>
     </inertial>
   </link>
 
@@ -94,17 +94,17 @@
   <joint name="jemrms_wrist_yaw" type="revolute">
     <parent link="jemrms_wrist_pitch_link"/>
     <child link="jemrms_wrist_yaw_link"/>
-    <origin xyz="0.6 0 0" rpy="0 0 0"/>
+    <origin xyz="0.84 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="-4.7124" upper="4.7124" effort="1000" velocity="0.5"/>
   </joint>
 
-  <!-- wrist yaw housing: 80 kg, cylinder L 0.5 m, r 0.25 m -->
+  <!-- wrist yaw housing: 41 kg, cylinder L 0.69 m, r 0.25 m -->
   <link name="jemrms_wrist_yaw_link">
     <inertial>
-      <origin xyz="0.25 0 0" rpy="0 0 0"/>
-      <mass value="80"/>
-      <inertia ixx="2.5" ixy="0" ixz="0" iyy="2.917" iyz="0" izz="2.917"/>
+      <origin xyz="0.345 0 0" rpy="0 0 0"/>
+      <mass value="41"/>
+      <inertia ixx="1.28125" ixy="0" ixz="0" iyy="2.2673" iyz="0" izz="2.2673"/>
     </inertial>
   </link>
 
@@ -112,17 +112,17 @@
   <joint name="jemrms_wrist_roll" type="revolute">
     <parent link="jemrms_wrist_yaw_link"/>
     <child link="jemrms_wrist_roll_link"/>
-    <origin xyz="0.5 0 0" rpy="0 0 0"/>
+    <origin xyz="0.69 0 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-4.7124" upper="4.7124" effort="1000" velocity="0.5"/>
   </joint>
 
-  <!-- wrist roll housing and end effector: 100 kg, cylinder L 0.9 m, r 0.25 m -->
+  <!-- wrist roll housing and end effector: 170 kg, cylinder L 1.09 m, r 0.25 m -->
   <link name="jemrms_wrist_roll_link">
     <inertial>
-      <origin xyz="0.45 0 0" rpy="0 0 0"/>
-      <mass value="100"/>
-      <inertia ixx="3.125" ixy="0" ixz="0" iyy="8.312" iyz="0" izz="8.312"/>
+      <origin xyz="0.545 0 0" rpy="0 0 0"/>
+      <mass value="170"/>
+      <inertia ixx="5.3125" ixy="0" ixz="0" iyy="19.4877" iyz="0" izz="19.4877"/>
     </inertial>
   </link>
 
@@ -133,37 +133,37 @@
   <joint name="sfa_grapple" type="fixed">
     <parent link="jemrms_wrist_roll_link"/>
     <child link="sfa_base"/>
-    <origin xyz="0.9 0 0" rpy="0 1.5707963 0"/>
+    <origin xyz="1.09 0 0" rpy="0 1.5707963 0"/>
   </joint>
 
-  <!-- SFA base with its grapple fixture: 30 kg, cylinder L 0.15 m, r 0.2 m,
+  <!-- SFA base with its grapple fixture: 18 kg, cylinder L 0.05 m, r 0.2 m,
        centre of mass halfway to SFA joint 1 -->
   <link name="sfa_base">
     <inertial>
-      <origin xyz="0 -0.15 0.075" rpy="0 0 0"/>
-      <mass value="30"/>
-      <inertia ixx="0.3563" ixy="0" ixz="0" iyy="0.3563" iyz="0" izz="0.6"/>
+      <origin xyz="0 -0.15 0.025" rpy="0 0 0"/>
+      <mass value="18"/>
+      <inertia ixx="0.18375" ixy="0" ixz="0" iyy="0.18375" iyz="0" izz="0.36"/>
     </inertial>
   </link>
 
   <!-- SFA joint 1, shoulder yaw (mini joint 4), axis z_7: parallel and close to JEMRMS
        joint 6 (paper, sec. 5.3), 0.3 m from it along -y of the roll link. Its zero
-       points the SFA booms 45 deg away from the JEMRMS pitch plane (rpy), so that the
+       points the SFA booms 58 deg away from the JEMRMS pitch plane (rpy), so that the
        paper's start posture is not planar -->
   <joint name="sfa_shoulder_yaw" type="revolute">
     <parent link="sfa_base"/>
     <child link="sfa_shoulder"/>
-    <origin xyz="0 -0.3 0.15" rpy="0 0 0.7853982"/>
+    <origin xyz="0 -0.3 0.05" rpy="0 0 1.0122910"/>
     <axis xyz="0 0 1"/>
     <limit lower="-4.7124" upper="4.7124" effort="200" velocity="0.5"/>
   </joint>
 
-  <!-- SFA shoulder housing: 35 kg, cylinder L 0.2 m, r 0.12 m -->
+  <!-- SFA shoulder housing: 28 kg, cylinder L 0.09 m, r 0.12 m -->
   <link name="sfa_shoulder">
     <inertial>
-      <origin xyz="0 0 0.1" rpy="0 0 0"/>
-      <mass value="35"/>
-      <inertia ixx="0.2427" ixy="0" ixz="0" iyy="0.2427" iyz="0" izz="0.252"/>
+      <origin xyz="0 0 0.045" rpy="0 0 0"/>
+      <mass value="28"/>
+      <inertia ixx="0.1197" ixy="0" ixz="0" iyy="0.1197" iyz="0" izz="0.2016"/>
     </inertial>
   </link>
 
@@ -171,17 +171,17 @@
   <joint name="sfa_shoulder_pitch" type="revolute">
     <parent link="sfa_shoulder"/>
     <child link="sfa_upper_boom"/>
-    <origin xyz="0 0 0.2" rpy="0 0 0"/>
+    <origin xyz="0 0 0.09" rpy="0 0 0"/>
     <axis xyz="0 -1 0"/>
     <limit lower="-4.7124" upper="4.7124" effort="200" velocity="0.5"/>
   </joint>
 
-  <!-- SFA upper boom: 40 kg, tube L 0.7 m, r 0.08 m -->
+  <!-- SFA upper boom: 38 kg, tube L 0.85 m, r 0.08 m -->
   <link name="sfa_upper_boom">
     <inertial>
-      <origin xyz="0.35 0 0" rpy="0 0 0"/>
-      <mass value="40"/>
-      <inertia ixx="0.256" ixy="0" ixz="0" iyy="1.761" iyz="0" izz="1.761"/>
+      <origin xyz="0.425 0 0" rpy="0 0 0"/>
+      <mass value="38"/>
+      <inertia ixx="0.2432" ixy="0" ixz="0" iyy="2.40952" iyz="0" izz="2.40952"/>
     </inertial>
   </link>
 
@@ -189,17 +189,17 @@
   <joint name="sfa_elbow_pitch" type="revolute">
     <parent link="sfa_upper_boom"/>
     <child link="sfa_lower_boom"/>
-    <origin xyz="0.7 0 0" rpy="0 0 0"/>
+    <origin xyz="0.85 0 0" rpy="0 0 0"/>
     <axis xyz="0 -1 0"/>
     <limit lower="-4.7124" upper="4.7124" effort="200" velocity="0.5"/>
   </joint>
 
-  <!-- SFA lower boom with the elbow joint: 35 kg, tube L 0.7 m, r 0.08 m -->
+  <!-- SFA lower boom with the elbow joint: 40 kg, tube L 0.85 m, r 0.08 m -->
   <link name="sfa_lower_boom">
     <inertial>
-      <origin xyz="0.35 0 0" rpy="0 0 0"/>
-      <mass value="35"/>
-      <inertia ixx="0.224" ixy="0" ixz="0" iyy="1.541" iyz="0" izz="1.541"/>
+      <origin xyz="0.425 0 0" rpy="0 0 0"/>
+      <mass value="40"/>
+      <inertia ixx="0.256" ixy="0" ixz="0" iyy="2.53633" iyz="0" izz="2.53633"/>
     </inertial>
   </link>
 
@@ -207,17 +207,17 @@
   <joint name="sfa_wrist_pitch" type="revolute">
     <parent link="sfa_lower_boom"/>
     <child link="sfa_wrist_pitch_link"/>
-    <origin xyz="0.7 0 0" rpy="0 0 0"/>
+    <origin xyz="0.85 0 0" rpy="0 0 0"/>
     <axis xyz="0 -1 0"/>
     <limit lower="-4.7124" upper="4.7124" effort="50" velocity="0.5"/>
   </joint>
 
-  <!-- SFA wrist pitch housing: 18 kg, cylinder L 0.15 m, r 0.12 m -->
+  <!-- SFA wrist pitch housing: 22 kg, cylinder L 0.12 m, r 0.12 m -->
   <link name="sfa_wrist_pitch_link">
     <inertial>
-      <origin xyz="0.075 0 0" rpy="0 0 0"/>
-      <mass value="18"/>
-      <inertia ixx="0.1296" ixy="0" ixz="0" iyy="0.09855" iyz="0" izz="0.09855"/>
+      <origin xyz="0.06 0 0" rpy="0 0 0"/>
+      <mass value="22"/>
+      <inertia ixx="0.1584" ixy="0" ixz="0" iyy="0.1056" iyz="0" izz="0.1056"/>
     </inertial>
   </link>
 
@@ -225,17 +225,17 @@
   <joint name="sfa_wrist_yaw" type="revolute">
     <parent link="sfa_wrist_pitch_link"/>
     <child link="sfa_wrist_yaw_link"/>
-    <origin xyz="0.15 0 0" rpy="0 0 0"/>
+    <origin xyz="0.12 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="-4.7124" upper="4.7124" effort="50" velocity="0.5"/>
   </joint>
 
-  <!-- SFA wrist yaw housing: 16 kg, cylinder L 0.15 m, r 0.12 m -->
+  <!-- SFA wrist yaw housing: 22 kg, cylinder L 0.12 m, r 0.12 m -->
   <link name="sfa_wrist_yaw_link">
     <inertial>
-      <origin xyz="0.075 0 0" rpy="0 0 0"/>
-      <mass value="16"/>
-      <inertia ixx="0.1152" ixy="0" ixz="0" iyy="0.0876" iyz="0" izz="0.0876"/>
+      <origin xyz="0.06 0 0" rpy="0 0 0"/>
+      <mass value="22"/>
+      <inertia ixx="0.1584" ixy="0" ixz="0" iyy="0.1056" iyz="0" izz="0.1056"/>
     </inertial>
   </link>
 
@@ -243,17 +243,17 @@
   <joint name="sfa_wrist_roll" type="revolute">
     <parent link="sfa_wrist_yaw_link"/>
     <child link="sfa_wrist_roll_link"/>
-    <origin xyz="0.15 0 0" rpy="0 0 0"/>
+    <origin xyz="0.12 0 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-4.7124" upper="4.7124" effort="50" velocity="0.5"/>
   </joint>
 
-  <!-- SFA wrist roll housing and tool: 16 kg, cylinder L 0.15 m, r 0.12 m -->
+  <!-- SFA wrist roll housing and tool: 22 kg, cylinder L 0.12 m, r 0.12 m -->
   <link name="sfa_wrist_roll_link">
     <inertial>
-      <origin xyz="0.075 0 0" rpy="0 0 0"/>
-      <mass value="16"/>
-      <inertia ixx="0.1152" ixy="0" ixz="0" iyy="0.0876" iyz="0" izz="0.0876"/>
+      <origin xyz="0.06 0 0" rpy="0 0 0"/>
+      <mass value="22"/>
+      <inertia ixx="0.1584" ixy="0" ixz="0" iyy="0.1056" iyz="0" izz="0.1056"/>
     </inertial>
   </link>
 
@@ -261,8 +261,9 @@
   <joint name="sfa_tip_joint" type="fixed">
     <parent link="sfa_wrist_roll_link"/>
     <child link="sfa_tip"/>
-    <origin xyz="0.15 0 0" rpy="0 0 0"/>
+    <origin xyz="0.12 0 0" rpy="0 0 0"/>
   </joint>
+
 
   <link name="sfa_tip"/>
 </robot>
