@@ -98,12 +98,66 @@ def gram_det_of_rows(J):
     return out
 
 
+def _sum(terms):
+    """Sum of SX terms as a balanced tree: a dependency chain of log2(n) additions, not n - 1."""
+    terms = list(terms)
+    while len(terms) > 1:
+        terms = [terms[i] + terms[i + 1] if i + 1 < len(terms) else terms[i]
+                 for i in range(0, len(terms), 2)]
+    return terms[0]
+
+
+def _householder_qr(A):
+    """Householder QR of a tall SX matrix (rows >= cols): ``A = H_0 H_1 ... H_{c-1} [R; 0]``.
+
+    Returns ``R`` (row-major, cols x cols) and the reflections ``(j, v, tau)`` in the order
+    applied: ``H_j = I - tau v v^T`` acts on rows ``j`` to ``rows - 1``, with
+    ``v = x + sign(x_0) |x| e_0`` for the part ``x`` of column ``j`` it reduces and
+    ``tau = 2 / (v^T v) = 1 / (|x| (|x| + |x_0|))`` (no cancellation), so
+    ``R[j][j] = -sign(x_0) |x|``.  One square root and one division per column, where Givens
+    rotations take one square root and two divisions per eliminated entry.  Every reflection
+    has determinant -1; where ``x`` is zero, ``v`` is zero and the reflection is the identity
+    (``tau`` is then 1, no division by zero) and ``R`` has a zero on its diagonal.
+    """
+    rows, cols = A.size1(), A.size2()
+    if rows < cols:
+        raise ValueError(f"Householder QR needs rows >= cols, got {rows} x {cols}")
+    R = [[A[i, j] for j in range(cols)] for i in range(rows)]
+    reflections = []
+    for j in range(cols):
+        x = [R[i][j] for i in range(j, rows)]
+        norm = ca.sqrt(_sum(xi * xi for xi in x))
+        signed = ca.copysign(norm, x[0])
+        v = [x[0] + signed] + x[1:]
+        d = norm * (norm + ca.fabs(x[0]))
+        tau = 1 / ca.if_else(d > 0, d, 1)
+        for col in range(j + 1, cols):
+            y = [R[i][col] for i in range(j, rows)]
+            f = tau * _sum(vi * yi for vi, yi in zip(v, y))
+            for i in range(j, rows):
+                R[i][col] = R[i][col] - f * v[i - j]
+        R[j][j] = -signed
+        for i in range(j + 1, rows):
+            R[i][j] = ca.SX(0)
+        reflections.append((j, v, tau))
+    return [row[:cols] for row in R[:cols]], reflections
+
+
+def _reflect(reflection, z):
+    """``z <- H z`` for one reflection ``(j, v, tau)`` of :func:`_householder_qr` (in place)."""
+    j, v, tau = reflection
+    f = tau * _sum(vi * z[j + i] for i, vi in enumerate(v))
+    for i, vi in enumerate(v):
+        z[j + i] = z[j + i] - f * vi
+
+
 class MinNormSolver:
     """Minimum-norm solutions ``x = J^+ b`` of a full-row-rank ``J`` (m x n, m <= n), in SX.
 
-    ``J^T = Q R`` is factored once with Givens rotations; each solve is then
-    ``x = Q R^{-T} b`` (a forward substitution and the rotations applied in reverse): no normal
-    equations, so the conditioning is that of ``J``, not its square.  At a rank loss the
+    ``J^T = Q [R; 0]`` is factored once with Householder reflections
+    (``Q = H_0 ... H_{m-1}``, :func:`_householder_qr`); each solve is then
+    ``x = Q [R^{-T} b; 0]`` (a forward substitution and the reflections applied in reverse): no
+    normal equations, so the conditioning is that of ``J``, not its square.  At a rank loss the
     substitution divides by zero and the result is not finite: callers guard it.
 
     Parameters
@@ -116,38 +170,43 @@ class MinNormSolver:
         if m > n:
             raise ValueError(f"MinNormSolver needs m <= n, got a {m} x {n} matrix")
         self.m, self.n = m, n
-        self.R, self.rotations = _givens_qr(J.T)
+        self.R, self.reflections = _householder_qr(J.T)
 
     def det_r(self):
-        """``det R`` (m x m, the product of its diagonal): ``det(J Q) = det([R^T, 0])``."""
+        """``det R det Q`` (``R`` m x m, the product of its diagonal; ``det Q = (-1)^m``), so
+        that ``det [J; H] = det_r() * det(complement(H))`` for a square ``[J; H]``:
+        ``[J; H] Q = [[R^T, 0], [H Q_1, H Q_2]]``."""
         out = ca.SX(1)
         for i in range(self.m):
-            out = out * self.R[i][i]
+            out = out * (-self.R[i][i])
         return out
 
     def complement(self, H):
         """``H Q_2`` (rows of ``H`` x ``n - m``): ``H`` in the null space of ``J``.
 
-        With ``J^T = Q [R; 0]`` (``Q`` the product of the rotations, determinant +1) and ``Q_2``
-        its last ``n - m`` columns, an orthonormal basis of the null space of ``J``; the
-        rotations are applied to ``H^T``, no product with ``J`` and no substitution.
+        With ``J^T = Q [R; 0]`` and ``Q_2`` the last ``n - m`` columns of ``Q``, an orthonormal
+        basis of the null space of ``J``; the reflections are applied to ``H^T``, no product
+        with ``J`` and no substitution.
         """
         if H.size2() != self.n:
             raise ValueError(f"complement needs {self.n} columns, got {H.size2()}")
-        Z = [[H[j, i] for j in range(H.size1())] for i in range(self.n)]
-        for (i, c, s) in self.rotations:  # Z <- G Z = Q^T H^T, in the order applied
-            for j in range(H.size1()):
-                x, y = Z[i - 1][j], Z[i][j]
-                Z[i - 1][j], Z[i][j] = c * x + s * y, c * y - s * x
-        return ca.SX(ca.horzcat(*[ca.vertcat(*[Z[self.m + a][j] for j in range(H.size1())])
+        cols = []
+        for r in range(H.size1()):
+            z = [H[r, i] for i in range(self.n)]
+            for reflection in self.reflections:  # z <- Q^T z = H_{m-1} ... H_0 z
+                _reflect(reflection, z)
+            cols.append(z)
+        return ca.SX(ca.horzcat(*[ca.vertcat(*[cols[r][self.m + a] for r in range(H.size1())])
                                   for a in range(self.n - self.m)]))
 
     def from_complement(self, y):
         """``Q_2 y`` for a column ``y`` (``n - m``): a vector of the null space of ``J``."""
         z = [ca.SX(0)] * self.m + [y[i] for i in range(self.n - self.m)]
-        for (i, c, s) in reversed(self.rotations):  # z <- G^T z, last rotation first
-            x0, x1 = z[i - 1], z[i]
-            z[i - 1], z[i] = c * x0 - s * x1, s * x0 + c * x1
+        return self._apply_q(z)
+
+    def _apply_q(self, z):
+        for reflection in reversed(self.reflections):  # z <- Q z = H_0 (... (H_{m-1} z))
+            _reflect(reflection, z)
         return ca.vertcat(*z)
 
     def solve(self, b):
@@ -162,11 +221,7 @@ class MinNormSolver:
             for j in range(i):
                 acc = acc - self.R[j][i] * y[j]
             y[i] = acc / self.R[i][i]
-        z = y + [ca.SX(0)] * (self.n - self.m)
-        for (i, c, s) in reversed(self.rotations):  # z <- G^T z, last rotation first
-            x0, x1 = z[i - 1], z[i]
-            z[i - 1], z[i] = c * x0 - s * x1, s * x0 + c * x1
-        return ca.vertcat(*z)
+        return self._apply_q(y + [ca.SX(0)] * (self.n - self.m))
 
 
 def solve_square(A, b):
