@@ -25,14 +25,15 @@ The laws (section 2 of the SPEC; eq. N are the paper's):
   tip Jacobian; for a translating base this is exactly ``Vdot_r - Jdot_e qdot - Vdot_b``;
 * VS (eqs. 12, 14, 19, 21): ``qddot_r = J_e^+ rhs + P_Je zeta``,
   ``zeta = (H_bm P_Je)^+ (F_r - Hdot_bm qdot [+ H_bm J_e^+ Jdot_e qdot, eq. 37])``,
-  ``F_r = K_vs v_b``; computed as ``Q_2 (H Q_2)^+ w`` with ``J_e^T = Q [R; 0]`` (Givens) and
+  ``F_r = K_vs v_b``; computed as ``Q_2 (H Q_2)^+ w`` with ``J_e^T = Q [R; 0]`` (Householder) and
   ``Q_2`` the last ``n - m`` columns of ``Q`` (equal to ``P (H P)^+ w``, ``P = Q_2 Q_2^T``, for a
   full-rank ``H P``), or as ``beta n w`` with ``beta = 1/det A`` (eq. 26);
 * VS off: the null-space term removed (``beta = 0``, eq. 26);
 * MC (eqs. 13, 16, 28-32, 38): ``qddot_r = A_mc^+ ([rhs_mc; F_r - Hdot_mom qdot])`` with the
   kept tip rows and the momentum rows, ``F_r = K_mc (mom_hold - L_mom)``, no null-space term;
 * computed torque, eq. 17: ``tau = H_m qddot_r + c_m + D_m qdot + H_bm^T Vdot_b`` with ``c_m``
-  from RNEA.  With ``base_acceleration = model``, ``Vdot_b`` solves the base row of eq. 1 with
+  from RNEA (or, the same value, ``rnea(q, v, [Vdot_b; qddot_r])[k:] + D_m qdot``, whichever
+  has fewer operations).  With ``base_acceleration = model``, ``Vdot_b`` solves the base row of eq. 1 with
   ``qddot = qddot_r`` (``qddot_r`` is affine in ``Vdot_b``), so with a perfect model the plant
   gives ``qddot = qddot_r`` exactly.
 """
@@ -144,6 +145,11 @@ class _Quantities:
             self.L_mom = ca.mtimes(self.H_mom, self.qdot)
             self.Hmomdot_qdot = ca.jtimes(self.L_mom, self.q, self.v)
 
+    def task_rhs_vdot_b(self):
+        """``E`` with ``task_rhs(vdot_b) = task_rhs(0) - E vdot_b``; ``None`` when it does not
+        depend on ``vdot_b``."""
+        return None if self.model.control.base_acceleration == "neglect" else self.J_eb
+
     def task_rhs(self, vdot_b):
         """Right-hand side of ``J_e qddot = rhs`` (eq. 14) for a base acceleration."""
         if self.model.control.base_acceleration == "neglect":
@@ -151,56 +157,109 @@ class _Quantities:
         return self.Vdot_r - self.drift - ca.mtimes(self.J_eb, vdot_b)
 
 
+class _Affine:
+    """``qddot_r`` of one mode as an affine function of ``Vdot_b``, in the coordinates of the
+    mode's factorisation ``M^T = Q [R; 0]`` (:class:`linalg.MinNormSolver`):
+
+    ``qddot_r = Q [R^{-T} (b0 - E Vdot_b); tail] + extra``
+
+    with ``E`` the ``Vdot_b`` columns of the right-hand side (``None``: it does not depend on
+    ``Vdot_b``), ``tail`` the ``n - rows`` coordinates along ``Q_2`` (the null-space term) and
+    ``extra`` a term outside the factorisation (eq. 26's ``beta n w``) or ``None``.
+    """
+
+    def __init__(self, solver, b0, E=None, tail=None, extra=None):
+        self.solver, self.b0, self.E, self.extra = solver, b0, E, extra
+        self.tail = list(tail) if tail is not None else [ca.SX(0)] * (solver.n - solver.m)
+
+    def at(self, vdot_b):
+        """``qddot_r`` for a given ``Vdot_b``."""
+        b = self.b0 if self.E is None else self.b0 - ca.mtimes(self.E, vdot_b)
+        return self._out(self.solver.forward(b))
+
+    def _out(self, y):
+        qddot = self.solver.apply_q(list(y) + self.tail)
+        return qddot if self.extra is None else qddot + self.extra
+
+
 def _nullspace_term(Q, w):
-    """``P_Je zeta`` for ``zeta = (H_bm P_Je)^+ w`` (eqs. 19, 21) or ``beta n w`` (eq. 26)."""
+    """``P_Je zeta`` for ``zeta = (H_bm P_Je)^+ w`` (eqs. 19, 21) or ``beta n w`` (eq. 26):
+    ``(tail, extra)`` of :class:`_Affine`."""
     if Q.model.control.nullspace == "beta_n":
         nvec = cofactor_null_vector(Q.J_e)
-        return nvec * (w / ca.dot(Q.H_bm.T, nvec))
+        return None, nvec * (w / ca.dot(Q.H_bm.T, nvec))
     # P_Je = Q_2 Q_2^T and H_bm P_Je = B Q_2^T with B = H_bm Q_2 (k x (n - m)), so
     # P_Je (H_bm P_Je)^+ w = Q_2 B^+ w: a k x k solve when A is square (B^+ = B^-1), no product
     # with J_e and no normal equations (the conditioning of B, not of B B^T = H_bm P_Je H_bm^T).
     B = Q.B
     y = solve_square(B, w) if B.size1() == B.size2() else MinNormSolver(B).solve(w)
-    return Q.J_solver.from_complement(y)
+    return [y[i] for i in range(y.size1())], None
 
 
-def _qddot_r(Q, mode, syms, vdot_b):
-    """Commanded joint acceleration of one mode, for a given base acceleration."""
+def _qddot_r(Q, mode, syms):
+    """Commanded joint acceleration of one mode, as an :class:`_Affine` of ``Vdot_b``."""
     model, k, gains = Q.model, Q.model.k, syms["gains"]
-    rhs = Q.task_rhs(vdot_b)
+    rhs0, E = Q.task_rhs(ca.SX.zeros(k)), Q.task_rhs_vdot_b()
     if mode == "mc":
         k_mom = model.control.momentum_rows(k)
         F_r = gains[12 + k:12 + k + k_mom] * (syms["mom_hold"] - Q.L_mom)
         keep = [model.task.index(c) for c in model.control.mc_task]
         A_mc = ca.vertcat(Q.J_e[keep, :], Q.H_mom)
-        return MinNormSolver(A_mc).solve(ca.vertcat(rhs[keep], F_r - Q.Hmomdot_qdot))
-    qddot = Q.J_solver.solve(rhs)
+        return _Affine(MinNormSolver(A_mc), ca.vertcat(rhs0[keep], F_r - Q.Hmomdot_qdot),
+                       None if E is None else ca.vertcat(E[keep, :], ca.SX.zeros(k_mom, k)))
     if mode == "vs":
         w = gains[12:12 + k] * Q.v_b - Q.Hbmdot_qdot
         if model.control.zeta == "eq37":
             w = w + ca.mtimes(Q.H_bm, Q.J_solver.solve(Q.Jedot_qdot))
-        qddot = qddot + _nullspace_term(Q, w)
-    return qddot
+        tail, extra = _nullspace_term(Q, w)
+        return _Affine(Q.J_solver, rhs0, E, tail, extra)
+    return _Affine(Q.J_solver, rhs0, E)
 
 
-def _resolve_base_acceleration(Q, qddot_of, syms):
-    """The ``Vdot_b`` the law uses and the resulting ``qddot_r``."""
+def _resolve_base_acceleration(Q, law, syms):
+    """The ``Vdot_b`` the law uses and the resulting ``qddot_r`` (``law``: an :class:`_Affine`)."""
     k = Q.model.k
     option = Q.model.control.base_acceleration
     if option == "delayed":
         vdot_b = syms["vdot_b_meas"]
-        return vdot_b, qddot_of(vdot_b)
+        return vdot_b, law.at(vdot_b)
     if option == "neglect":
         vdot_b = ca.SX.zeros(k)
-        return vdot_b, qddot_of(vdot_b)
-    # model-consistent: qddot_r = g0 + G vdot_b is affine; the base row of eq. 1 closes the loop
-    x = ca.SX.sym("vdot_b", k)
-    affine = qddot_of(x)
-    G = ca.jacobian(affine, x)
-    g0 = ca.substitute(affine, x, ca.SX.zeros(k))
-    vdot_b = solve_square(Q.H_b + ca.mtimes(Q.H_bm, G),
-                          -(ca.mtimes(Q.H_bm, g0) + Q.c_b + Q.spring))
-    return vdot_b, g0 + ca.mtimes(G, vdot_b)
+        return vdot_b, law.at(vdot_b)
+    # model-consistent: the base row of eq. 1 with qddot = qddot_r closes the loop,
+    # H_b Vdot_b + H_bm qddot_r + c_b + spring = 0. In the factorisation's coordinates
+    # (H_bm Q = [C_1, C_2], y0 = R^-T b0, Y = R^-T E): H_bm qddot_r = C_1 (y0 - Y Vdot_b)
+    # + C_2 tail + H_bm extra, so (H_b - C_1 Y) Vdot_b = -(C_1 y0 + C_2 tail + H_bm extra + c_b
+    # + spring): k + 1 substitutions and one application of Q instead of the k + 1 minimum-norm
+    # solves of a Jacobian in Vdot_b.
+    solver = law.solver
+    m = solver.m
+    HQ = solver.rotated(Q.H_bm)
+    C1 = ca.SX(ca.vertcat(*[ca.horzcat(*row[:m]) for row in HQ]))
+    y0 = ca.vertcat(*solver.forward(law.b0))
+    known = ca.mtimes(C1, y0) + Q.c_b + Q.spring
+    if solver.n > m:
+        C2 = ca.SX(ca.vertcat(*[ca.horzcat(*row[m:]) for row in HQ]))
+        known = known + ca.mtimes(C2, ca.vertcat(*law.tail))
+    if law.extra is not None:
+        known = known + ca.mtimes(Q.H_bm, law.extra)
+    if law.E is None:
+        vdot_b = solve_square(Q.H_b, -known)
+        return vdot_b, law._out([y0[i] for i in range(m)])
+    Y = ca.horzcat(*[ca.vertcat(*solver.forward(law.E[:, j])) for j in range(k)])
+    vdot_b = solve_square(Q.H_b - ca.mtimes(C1, Y), -known)
+    y = y0 - ca.mtimes(Y, vdot_b)
+    return vdot_b, law._out([y[i] for i in range(m)])
+
+
+def _torque(Q, pf, qddot_r, vdot_b, form):
+    """Computed torque, eq. 17: ``H_m qddot_r + c_m + D_m qdot + H_bm^T Vdot_b``, from the
+    CRBA's blocks (``form = "crba"``) or as ``rnea(q, v, [Vdot_b; qddot_r])[k:]`` (``"rnea"``:
+    one more recursion, and ``H_m`` is not needed)."""
+    damping = np.diag(Q.model.arm_damping) @ Q.qdot
+    if form == "rnea":
+        return pf["rnea"](Q.q, Q.v, ca.vertcat(vdot_b, qddot_r))[Q.model.k:] + damping
+    return ca.mtimes(Q.H_m, qddot_r) + Q.c_m + damping + ca.mtimes(Q.H_bm.T, vdot_b)
 
 
 def derive_control(model, pin_functions):
@@ -221,13 +280,13 @@ def derive_control(model, pin_functions):
     names_in = [name for name, _ in input_layout(model)]
     names_out = [name for name, _ in output_layout(model)]
     laws = {}
-    # (d/dt H_bm) qdot two ways (the same value): each law keeps the one with fewer operations.
-    for rate in ("rnea", "crba"):
+    # (d/dt H_bm) qdot two ways and the torque two ways (the same values): each law keeps the
+    # combination with the fewest operations.
+    for rate, torque in (("rnea", "crba"), ("rnea", "rnea"), ("crba", "crba"), ("crba", "rnea")):
         Q = _Quantities(model, pin_functions, syms, coupling_rate=rate)
         for mode in MODES:
-            vdot_b, qddot_r = _resolve_base_acceleration(Q, lambda a, m=mode: _qddot_r(Q, m, syms, a), syms)
-            tau = (ca.mtimes(Q.H_m, qddot_r) + Q.c_m + np.diag(model.arm_damping) @ Q.qdot
-                   + ca.mtimes(Q.H_bm.T, vdot_b))
+            vdot_b, qddot_r = _resolve_base_acceleration(Q, _qddot_r(Q, mode, syms), syms)
+            tau = _torque(Q, pin_functions, qddot_r, vdot_b, torque)
             outputs = {"tau": tau, "qddot_r": qddot_r, "vdot_b": vdot_b, "detA": Q.detA, "momentum": Q.L_mom}
             law = ca.Function(
                 f"{model.name}_ctrl_{mode}", [syms[n] for n in names_in],

@@ -190,21 +190,41 @@ class MinNormSolver:
         """
         if H.size2() != self.n:
             raise ValueError(f"complement needs {self.n} columns, got {H.size2()}")
-        cols = []
+        rows = self.rotated(H)
+        return ca.SX(ca.horzcat(*[ca.vertcat(*[rows[r][self.m + a] for r in range(H.size1())])
+                                  for a in range(self.n - self.m)]))
+
+    def rotated(self, H):
+        """``H Q`` (rows of ``H`` x ``n``), row-major lists: the first ``m`` columns are
+        ``H Q_1``, the last ``n - m`` are :meth:`complement` (``H J^+ = H Q_1 R^{-T}``)."""
+        if H.size2() != self.n:
+            raise ValueError(f"rotated needs {self.n} columns, got {H.size2()}")
+        rows = []
         for r in range(H.size1()):
             z = [H[r, i] for i in range(self.n)]
             for reflection in self.reflections:  # z <- Q^T z = H_{m-1} ... H_0 z
                 _reflect(reflection, z)
-            cols.append(z)
-        return ca.SX(ca.horzcat(*[ca.vertcat(*[cols[r][self.m + a] for r in range(H.size1())])
-                                  for a in range(self.n - self.m)]))
+            rows.append(z)
+        return rows
 
     def from_complement(self, y):
         """``Q_2 y`` for a column ``y`` (``n - m``): a vector of the null space of ``J``."""
-        z = [ca.SX(0)] * self.m + [y[i] for i in range(self.n - self.m)]
-        return self._apply_q(z)
+        return self.apply_q([ca.SX(0)] * self.m + [y[i] for i in range(self.n - self.m)])
 
-    def _apply_q(self, z):
+    def forward(self, b):
+        """``R^{-T} b`` for a column ``b`` (m), as a list: ``J^+ b = Q [R^{-T} b; 0]``."""
+        y = [None] * self.m
+        for i in range(self.m):  # R^T y = b, R^T lower triangular
+            acc = b[i]
+            for j in range(i):
+                acc = acc - self.R[j][i] * y[j]
+            y[i] = acc / self.R[i][i]
+        return y
+
+    def apply_q(self, z):
+        """``Q z`` for a list ``z`` of ``n`` entries (the first ``m`` are coordinates along
+        ``Q_1``, the last ``n - m`` along ``Q_2``), as a column."""
+        z = list(z)
         for reflection in reversed(self.reflections):  # z <- Q z = H_0 (... (H_{m-1} z))
             _reflect(reflection, z)
         return ca.vertcat(*z)
@@ -215,13 +235,7 @@ class MinNormSolver:
         return ca.horzcat(*[self._solve_column(c) for c in cols])
 
     def _solve_column(self, b):
-        y = [None] * self.m
-        for i in range(self.m):  # R^T y = b, R^T lower triangular
-            acc = b[i]
-            for j in range(i):
-                acc = acc - self.R[j][i] * y[j]
-            y[i] = acc / self.R[i][i]
-        return self._apply_q(y + [ca.SX(0)] * (self.n - self.m))
+        return self.apply_q(self.forward(b) + [ca.SX(0)] * (self.n - self.m))
 
 
 def solve_square(A, b):
