@@ -49,8 +49,9 @@ typedef enum { GENFN_OK = 0, GENFN_ERR_WORK = 1, GENFN_ERR_SPARSITY = 2 } genfn_
 /* Check that fn fits the work arrays and that all its outputs are dense. */
 genfn_status_t genfn_check(const genfn_t *fn);
 
-/* Evaluate fn: inputs and outputs as arrays of pointers (n_in and n_out entries). Returns the
- * generated function's own return value (0 on success). */
+/* Evaluate fn: inputs and outputs as arrays of pointers (n_in and n_out entries; n_in is
+ * every input of fn, none null: the generated code reads every input, codegen/generate.py).
+ * Returns the generated function's own return value (0 on success), -1 for a null input. */
 int genfn_call(const genfn_t *fn, genfn_work_mem_t *mem, const double *const *in, int n_in,
                double *const *out, int n_out);
 
