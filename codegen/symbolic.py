@@ -20,8 +20,7 @@ Conventions (they are also written into every manifest):
 * ``L_bm = H_bm qdot`` is the manipulator momentum conjugate to the flexible coordinates (eq. 4);
   its time derivative is the load force ``F_bm = H_bm qddot + Hdot_bm qdot`` (eq. 3).
 * ``fd`` is the forward dynamics of eq. 1: Pinocchio's ABA with the generalised force
-  ``[-K_b (q_b - q_b_rest) - D_b v_b; tau - D_m qdot]``, its sines and cosines as arithmetic
-  (within 2 ulp of libm's, ``codegen/sxtrig.py``).
+  ``[-K_b (q_b - q_b_rest) - D_b v_b; tau - D_m qdot]``.
 """
 
 from __future__ import annotations
@@ -32,7 +31,6 @@ import casadi as ca
 import numpy as np
 
 from .linalg import gram_det, gram_det_of_rows, signed_det
-from .sxtrig import with_arithmetic_trig
 
 
 @dataclass(frozen=True)
@@ -119,10 +117,7 @@ def derive(model, pin_functions):
         Term("base", (("q_all", q),), (("p_base", base_p), ("R_base", base_R)),
              "position and rotation of the je_frame, world frame"),
     ]
-    functions = {t.name: _function(model.name, t) for t in terms}
-    # the plant's forward dynamics without libm calls (codegen/sxtrig.py)
-    functions["fd"] = with_arithmetic_trig(functions["fd"])
-    return functions
+    return {t.name: _function(model.name, t) for t in terms}
 
 
 def _function(prefix, term):
