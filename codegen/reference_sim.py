@@ -13,6 +13,17 @@ from .reference import ReferenceController
 MODES = {name: i for i, name in enumerate(LOG_MODES)}
 
 
+def rk4_step(fd, q, v, tau, dt):
+    """One RK4 step of ``qdot = v, vdot = fd(q, v, tau)`` with ``tau`` held over the step (the
+    runtime's ``plant_rk4``). Returns ``q``, ``v`` at the end and ``vdot`` at the start."""
+    k1q, k1v = v, fd(q, v, tau)
+    k2q, k2v = v + 0.5 * dt * k1v, fd(q + 0.5 * dt * k1q, v + 0.5 * dt * k1v, tau)
+    k3q, k3v = v + 0.5 * dt * k2v, fd(q + 0.5 * dt * k2q, v + 0.5 * dt * k2v, tau)
+    k4q, k4v = v + dt * k3v, fd(q + dt * k3q, v + dt * k3v, tau)
+    return (q + dt / 6 * (k1q + 2 * k2q + 2 * k3q + k4q), v + dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v),
+            k1v)
+
+
 class Quintic:
     """``s(t0 + tau)`` from (s0, v0, a0) to rest at 1 after T; the nominal law when zero."""
 
@@ -124,14 +135,7 @@ class ReferenceLoop:
         return pin.aba(self.pm, self.data, q, v, force)
 
     def _rk4(self, tau, dt):
-        q, v = self.q, self.v
-        k1q, k1v = v, self._fd(q, v, tau)
-        k2q, k2v = v + 0.5 * dt * k1v, self._fd(q + 0.5 * dt * k1q, v + 0.5 * dt * k1v, tau)
-        k3q, k3v = v + 0.5 * dt * k2v, self._fd(q + 0.5 * dt * k2q, v + 0.5 * dt * k2v, tau)
-        k4q, k4v = v + dt * k3v, self._fd(q + dt * k3q, v + dt * k3v, tau)
-        self.vdot = k1v
-        self.q = q + dt / 6 * (k1q + 2 * k2q + 2 * k3q + k4q)
-        self.v = v + dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+        self.q, self.v, self.vdot = rk4_step(self._fd, self.q, self.v, tau, dt)
 
     def run(self, until):
         """Run from t = 0 to ``until`` (s); return per-step arrays ``t``, ``mode``, ``q``, ``v``, ``tau``."""

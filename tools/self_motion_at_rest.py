@@ -23,20 +23,10 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from codegen.compiled import load_compiled  # noqa: E402
+from codegen.reference_sim import rk4_step  # noqa: E402
 from codegen.scenario import load_scenario  # noqa: E402
 
 DT = 1e-3
-
-
-def _rk4(fd, q, v, tau):
-    def f(x):
-        return x[1], np.array(fd(x[0], x[1], tau)).ravel()
-    k1 = f((q, v))
-    k2 = f((q + DT / 2 * k1[0], v + DT / 2 * k1[1]))
-    k3 = f((q + DT / 2 * k2[0], v + DT / 2 * k2[1]))
-    k4 = f((q + DT * k3[0], v + DT * k3[1]))
-    return (q + DT / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0]),
-            v + DT / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1]))
 
 
 def run(model, f, gains, L0, seconds, max_rate):
@@ -55,7 +45,7 @@ def run(model, f, gains, L0, seconds, max_rate):
         if not np.all(np.isfinite(v)) or np.max(np.abs(v)) > max_rate:
             return norms, step * DT
         tau = np.array(f["ctrl_vs"](q, v, ref, np.zeros(len(gains) - 12 - k), gains, np.zeros(k))[0]).ravel()
-        q, v = _rk4(f["fd"], q, v, tau)
+        q, v, _ = rk4_step(lambda *x: np.array(f["fd"](*x)).ravel(), q, v, tau, DT)
     return norms, None
 
 
