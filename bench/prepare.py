@@ -30,7 +30,7 @@ def _conditions(ref, q):
     J = (to_base @ J_w[:, k:])[list(model.task_rows)]
     H = M[:k, k:]
     P = np.eye(model.n) - np.linalg.pinv(J) @ J
-    keep = [model.task.index(c) for c in model.control.mc_task]
+    keep = model.mc_task_rows
     A_mc = np.vstack([J[keep], ref.momentum_map(q)])
     return np.linalg.cond(J), np.linalg.cond(H @ P @ H.T), np.linalg.cond(A_mc)
 

@@ -442,11 +442,6 @@ def operating_points(scenario, run, rows, tip_rotation):
     return [pts[r] for r in rows], pts.mismatch
 
 
-def gains_of(scenario):
-    p = scenario.params
-    return np.concatenate([p["kp"], p["kd"], p["kvs"], p["kmc"]])
-
-
 # -- analysis along a run ------------------------------------------------------------------------
 def _point_record(loop, op, gains, zeta_min):
     rec = {"t": op.t, "row": op.row, "mode": op.mode, "detA": op.detA,
@@ -675,7 +670,7 @@ def analyze(ref, out_dir=OUT_DIR, *, log_dir=None, points=DEFAULT_POINTS, bode_t
     run = load_run(scenario.ref, log_dir)
     model = scenario.model
     loop = closed_loop(model)
-    gains = gains_of(scenario)
+    gains = scenario.gains
     R0 = np.array(loop.terms["tip"](run.stack("q")[0])[1])
     pts = _Points(scenario, run, R0)
     rows = select_rows(run, points)

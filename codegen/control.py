@@ -196,7 +196,7 @@ def _qddot_r(Q, mode, syms):
     if mode == "mc":
         k_mom = model.control.momentum_rows(k)
         F_r = gains[12 + k:12 + k + k_mom] * (syms["mom_hold"] - Q.L_mom)
-        keep = [model.task.index(c) for c in model.control.mc_task]
+        keep = model.mc_task_rows
         A_mc = ca.vertcat(Q.J_e[keep, :], Q.H_mom)
         return _Affine(MinNormSolver(A_mc), ca.vertcat(rhs0[keep], F_r - Q.Hmomdot_qdot),
                        None if E is None else ca.vertcat(E[keep, :], ca.SX.zeros(k_mom, k)))

@@ -158,6 +158,11 @@ class RobotModel:
         return tuple(TWIST_COMPONENTS.index(c) for c in self.task)
 
     @property
+    def mc_task_rows(self):
+        """Indices, into the rows of ``J_e``, of the tip rows the MC law keeps (``[control].mc_task``)."""
+        return [self.task.index(c) for c in self.control.mc_task]
+
+    @property
     def subtree_joint(self):
         """The first actuated joint: the root of the manipulator's subtree."""
         return self.actuated_joints[0]

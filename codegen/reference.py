@@ -184,7 +184,7 @@ class ReferenceController:
         J_pinv = np.linalg.pinv(c["J_e"])
         if mode == "mc":
             k_mom = model.control.momentum_rows(k)
-            keep = [model.task.index(x) for x in model.control.mc_task]
+            keep = model.mc_task_rows
             H_mom = self.momentum_map(c["q"])
             F_r = c["gains"][12 + k:12 + k + k_mom] * (c["mom_hold"] - c["L_mom"])
             A_mc = np.vstack([c["J_e"][keep], H_mom])

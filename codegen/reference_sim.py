@@ -62,7 +62,7 @@ class ReferenceLoop:
         self.pm = self.model.pin_model
         self.data = self.pm.createData()
         k = self.model.k
-        self.gains = np.concatenate([self.p["kp"], self.p["kd"], self.p["kvs"], self.p["kmc"]])
+        self.gains = scenario.gains
         self.q = self.model.q_rest.copy()
         self.q[:k] += self.p["initial_deflection"]
         self.v = np.zeros(self.model.nv)

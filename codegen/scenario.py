@@ -49,6 +49,13 @@ class Scenario:
         """``<model>/<name>``."""
         return f"{self.model.name}/{self.name}"
 
+    @property
+    def gains(self):
+        """The control laws' ``gains`` input (codegen/control.py): ``K_p``, ``K_d`` over the six
+        twist components, ``K_vs``, ``K_mc``."""
+        p = self.params
+        return np.concatenate([p["kp"], p["kd"], p["kvs"], p["kmc"]])
+
 
 def scenario_path(ref):
     """The file of scenario ``<model>/<name>``."""

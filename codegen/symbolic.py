@@ -71,7 +71,7 @@ def momentum_matrix(model, pin_functions, q, H_bm, R_b):
 
 def _mc_authority(model, J_e, H_mom):
     """``det(H_mom P H_mom^T)^(1/2 k_mom)``, ``P`` the null-space projector of MC's tip rows."""
-    J_keep = J_e[[model.task.index(c) for c in model.control.mc_task], :]
+    J_keep = J_e[model.mc_task_rows, :]
     gram = gram_det_of_rows(ca.vertcat(J_keep, H_mom)) / gram_det_of_rows(J_keep)
     return gram ** (1.0 / (2 * H_mom.size1()))
 

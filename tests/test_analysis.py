@@ -20,7 +20,7 @@ import scipy.signal
 from scipy.optimize import linear_sum_assignment
 
 from codegen import lmi
-from codegen.analysis import (ClosedLoop, add_parser, analyze, closed_loop, gains_of, modal_analysis,
+from codegen.analysis import (ClosedLoop, add_parser, analyze, closed_loop, modal_analysis,
                               references, write_index)
 from codegen.model import load_model
 from codegen.reference import ReferenceController
@@ -79,7 +79,7 @@ def test_base_poles_at_rest_are_the_paper_closed_loop(planar, mode):
     # MC (eq. 24 with L_bm held): the tip's y row, the momentum decaying at -k_mc, the base with its
     # whole inertia H_b (the arm's relative momentum is held), and three zeros (tip x is free).
     model = planar.model
-    gains = gains_of(load_scenario("planar3/slow_vs"))
+    gains = load_scenario("planar3/slow_vs").gains
     kp, kd, kvs, kmc = gains[0], gains[6], gains[12], gains[13]
     q0, v0 = model.q_rest.copy(), np.zeros(model.nv)
     sys, info = planar.linearize(mode, q0, v0, _held_reference(planar, q0), np.zeros(1), gains, details=True)
@@ -104,7 +104,7 @@ def test_base_poles_at_rest_are_the_paper_closed_loop(planar, mode):
 def test_vs_gain_adds_exactly_to_the_base_damping(planar):
     # eq. 23 for several gains: the base pole pair's sum is -(d_b + k_vs) / m_eff
     model = planar.model
-    gains = gains_of(load_scenario("planar3/slow_vs"))
+    gains = load_scenario("planar3/slow_vs").gains
     q0 = model.q_rest.copy()
     m_eff = _effective_mass(model, q0)[0, 0]
     for kvs in (0.0, 3.0, 10.0, 40.0):
@@ -150,7 +150,7 @@ def test_linearisation_agrees_with_finite_differences_of_the_nonlinear_model(loo
     model = loop.model
     ctrl = ReferenceController(model)
     data = model.pin_model.createData()
-    gains = gains_of(load_scenario(GAIN_SCENARIO[model.name]))
+    gains = load_scenario(GAIN_SCENARIO[model.name]).gains
     q, v, ref, mom = _moving_point(loop, seed=7)
     sys = loop.linearize(mode, q, v, ref, mom, gains)
     x0 = np.concatenate([q, v])
@@ -185,7 +185,7 @@ def test_linearisation_agrees_with_finite_differences_of_the_nonlinear_model(loo
 
 def test_outputs_are_the_base_deflection_and_the_tip_error(planar):
     model = planar.model
-    gains = gains_of(load_scenario("planar3/slow_vs"))
+    gains = load_scenario("planar3/slow_vs").gains
     q, v, ref, mom = _moving_point(planar, seed=3)
     sys = planar.linearize("vs", q, v, ref, mom, gains)
     joints = ("base_x", "joint1", "joint2", "joint3")
@@ -214,7 +214,7 @@ def test_outputs_are_the_base_deflection_and_the_tip_error(planar):
 # -- python-control against numpy / scipy --------------------------------------------------------
 def test_python_control_poles_frequency_and_time_responses_agree_with_numpy_and_scipy(planar):
     model = planar.model
-    gains = gains_of(load_scenario("planar3/slow_vs"))
+    gains = load_scenario("planar3/slow_vs").gains
     q, v, ref, mom = _moving_point(planar, seed=11)
     sys = planar.linearize("vs", q, v, ref, mom, gains)
     A, B, C, D = (np.asarray(m) for m in (sys.A, sys.B, sys.C, sys.D))
@@ -433,7 +433,7 @@ def test_closed_loop_builds_for_any_model(fixture_build):
 def test_clamped_torques_do_not_respond_to_the_state(planar):
     # with every torque beyond its limit, the clamped closed loop is the plant under constant torques
     model = planar.model
-    gains = gains_of(load_scenario("planar3/slow_vs"))
+    gains = load_scenario("planar3/slow_vs").gains
     q, v, ref, mom = _moving_point(planar, seed=5)
     ref[:2] += 0.5  # a large tip error: the law asks for far more than 5 N m
     sys, info = planar.linearize("vs", q, v, ref, mom, gains, clamp=True, details=True)

@@ -18,8 +18,7 @@ _spec.loader.exec_module(tool)
 
 def _setup(ref):
     scenario = load_scenario(ref)
-    p = scenario.params
-    return scenario.model, load_compiled(scenario.model.name), np.concatenate([p["kp"], p["kd"], p["kvs"], p["kmc"]])
+    return scenario.model, load_compiled(scenario.model.name), scenario.gains
 
 
 def test_at_rest_without_momentum_nothing_moves():

@@ -153,7 +153,7 @@ def test_momentum_is_the_centre_of_mass_momentum_for_a_translating_base(model, s
 def test_scale_aware_measures(model, symbolic, numeric):
     k = model.k
     reference = ReferenceController(model)
-    keep = [model.task.index(c) for c in model.control.mc_task]
+    keep = model.mc_task_rows
     for q, _, _ in random_states(model, 32):
         A, J, H = numeric.A(q), numeric.Je(q), numeric.Hbm(q)
         detA, hadamard, authority, mc_authority = (float(x) for x in symbolic["measures"](q))

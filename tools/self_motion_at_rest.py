@@ -29,23 +29,33 @@ from codegen.scenario import load_scenario  # noqa: E402
 DT = 1e-3
 
 
+def sample_steps(seconds):
+    """The steps at which :func:`run` records the joint-rate norm: 0, T/2 and T."""
+    steps = int(round(seconds / DT))
+    return 0, steps // 2, steps
+
+
 def run(model, f, gains, L0, seconds, max_rate):
-    """Joint-rate norms at 0, T/2 and T, and the breakdown time (or None)."""
+    """Joint-rate norms keyed by the steps of :func:`sample_steps`, and the breakdown time (or None)."""
     k = model.k
     q = model.q_rest.copy()
     p0, R0 = (np.array(x) for x in f["tip"](q))
     ref = np.concatenate([p0.ravel(), R0.ravel(order="F"), np.zeros(12)])
     A = np.array(f["A"](q))
     v = np.concatenate([np.zeros(k), np.linalg.solve(A, np.concatenate([np.zeros(model.m), L0]))])
-    steps = int(round(seconds / DT))
+    samples = sample_steps(seconds)
+
+    def fd(*x):
+        return np.array(f["fd"](*x)).ravel()
+
     norms = {}
-    for step in range(steps + 1):
-        if step in (0, steps // 2, steps):
+    for step in range(samples[-1] + 1):
+        if step in samples:
             norms[step] = float(np.linalg.norm(v[k:]))
         if not np.all(np.isfinite(v)) or np.max(np.abs(v)) > max_rate:
             return norms, step * DT
         tau = np.array(f["ctrl_vs"](q, v, ref, np.zeros(len(gains) - 12 - k), gains, np.zeros(k))[0]).ravel()
-        q, v, _ = rk4_step(lambda *x: np.array(f["fd"](*x)).ravel(), q, v, tau, DT)
+        q, v, _ = rk4_step(fd, q, v, tau, DT)
     return norms, None
 
 
@@ -59,7 +69,6 @@ def main(argv=None):
     scenario = load_scenario(args.scenario)
     model, p = scenario.model, scenario.params
     f = load_compiled(model.name)
-    gains = np.concatenate([p["kp"], p["kd"], p["kvs"], p["kmc"]])
     print(f"{model.name}: VS with the gains of {scenario.ref}, the tip held at its start pose; joint-rate "
           "norms in rad/s\n")
     print(f"| L0 (coupling momentum) | rate norm at 0 | at {args.seconds / 2:g} s | at {args.seconds:g} s "
@@ -68,9 +77,8 @@ def main(argv=None):
         for row in range(model.k):
             L0 = np.zeros(model.k)
             L0[row] = size
-            norms, broke = run(model, f, gains, L0, args.seconds, p["plant_max_rate"])
-            steps = (0, int(round(args.seconds / DT)) // 2, int(round(args.seconds / DT)))
-            cells = [f"{norms[s]:.3f}" if s in norms else "-" for s in steps]
+            norms, broke = run(model, f, scenario.gains, L0, args.seconds, p["plant_max_rate"])
+            cells = [f"{norms[s]:.3f}" if s in norms else "-" for s in sample_steps(args.seconds)]
             print("| [" + ", ".join(f"{x:g}" for x in L0) + "] | " + " | ".join(cells)
                   + f" | {'at %.2f s' % broke if broke is not None else 'none'} |")
     return 0
