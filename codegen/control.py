@@ -43,6 +43,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from .equivalence import sx_function
 from .linalg import MinNormSolver, cofactor_null_vector, signed_det, solve_square
 from .symbolic import momentum_matrix
 
@@ -281,9 +282,8 @@ def derive_control(model, pin_functions):
             vdot_b, qddot_r = _resolve_base_acceleration(Q, _qddot_r(Q, mode, syms), syms)
             tau = _torque(Q, pin_functions, qddot_r, vdot_b, torque)
             outputs = {"tau": tau, "qddot_r": qddot_r, "vdot_b": vdot_b, "detA": Q.detA, "momentum": Q.L_mom}
-            law = ca.Function(
-                f"{model.name}_ctrl_{mode}", [syms[n] for n in names_in],
-                [ca.densify(outputs[n]) for n in names_out], names_in, names_out, {"cse": True})
+            law = sx_function(f"{model.name}_ctrl_{mode}", [syms[n] for n in names_in],
+                              [outputs[n] for n in names_out], names_in, names_out)
             key = f"ctrl_{mode}"
             if key not in laws or law.n_instructions() < laws[key].n_instructions():
                 laws[key] = law

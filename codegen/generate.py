@@ -28,8 +28,8 @@ from .symbolic import derive
 
 #: The sources whose content decides what is generated (part of the input hash).
 GENERATOR_SOURCES = ("codegen/generate.py", "codegen/symbolic.py", "codegen/control.py",
-                     "codegen/linalg.py", "codegen/model.py", "codegen/bridge.py",
-                     relative(BRIDGE_SOURCE))
+                     "codegen/linalg.py", "codegen/equivalence.py", "codegen/model.py",
+                     "codegen/bridge.py", relative(BRIDGE_SOURCE))
 _CODEGEN_OPTIONS = {"with_header": True}
 
 

@@ -36,6 +36,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from .equivalence import sx_function
 from .linalg import gram_det, gram_det_of_rows, signed_det
 
 _AXES = ("x", "y", "z")
@@ -153,6 +154,4 @@ def derive(model, pin_functions):
 def _function(prefix, term):
     in_names, in_syms = zip(*term.inputs)
     out_names, out_exprs = zip(*term.outputs)
-    return ca.Function(
-        f"{prefix}_{term.name}", list(in_syms), [ca.densify(e) for e in out_exprs],
-        list(in_names), list(out_names), {"cse": True})
+    return sx_function(f"{prefix}_{term.name}", in_syms, out_exprs, in_names, out_names)
