@@ -49,6 +49,11 @@ CHECK_TOLERANCE = 1e-9
 _U = 2.0 ** -53   # unit roundoff of double
 
 
+class MergeRejectedWarning(RuntimeWarning):
+    """A rebuilt function failed the check against the original, which is kept (the test suite
+    turns this warning into an error)."""
+
+
 def _sin(x):
     # libm, element by element: numpy's vectorised sin and cos may take a CPU-specific path
     return np.array([math.sin(e) for e in x])
@@ -105,7 +110,7 @@ def merge_equivalent(f):
     worst = _worst_difference(f, g, _random_inputs(f, CHECKS, rng))
     if not worst <= CHECK_TOLERANCE:
         warnings.warn(f"{f.name()}: merged nodes changed an output by {worst:.1e} (relative); "
-                      "the function is kept unmerged", RuntimeWarning, stacklevel=2)
+                      "the function is kept unmerged", MergeRejectedWarning, stacklevel=2)
         return f
     return g
 

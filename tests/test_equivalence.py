@@ -84,7 +84,7 @@ def test_a_rebuild_that_changes_an_output_is_refused(monkeypatch):
             return ca.Function(g.name(), [x, y], [g(x, y) * (1.0 + 1e-6)])
 
     monkeypatch.setattr(equivalence, "_Rebuild", Wrong)
-    with pytest.warns(RuntimeWarning, match="kept unmerged"):
+    with pytest.warns(equivalence.MergeRejectedWarning, match="kept unmerged"):
         assert merge_equivalent(f) is f
 
 
