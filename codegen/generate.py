@@ -58,18 +58,43 @@ def _shape(sparsity):
     return [sparsity.size1(), sparsity.size2()]
 
 
-def _function_entry(f):
+def _function_entry(f, work):
     return {
         "name": f.name(),
         "inputs": [{"name": f.name_in(i), "shape": _shape(f.sparsity_in(i))} for i in range(f.n_in())],
         "outputs": [{"name": f.name_out(i), "shape": _shape(f.sparsity_out(i))} for i in range(f.n_out())],
         "n_instructions": int(f.n_instructions()),
-        "work": {"sz_arg": int(f.sz_arg()), "sz_res": int(f.sz_res()),
-                 "sz_iw": int(f.sz_iw()), "sz_w": int(f.sz_w())},
+        "work": {f"sz_{key.lower()}": size for key, size in work[f.name()].items()},
     }
 
 
-def manifest(model, functions, digest):
+#: The body of a generated ``<name>_work`` function: the sizes it reports.
+_WORK_SIZE = re.compile(r"if \(sz_(arg|res|iw|w)\) \*sz_\1 = (\d+);")
+
+
+def work_sizes(source, functions):
+    """The work sizes each function's generated ``<name>_work()`` reports, read from the C.
+
+    They are what the runtime checks at init and what its static arrays must hold; they are not
+    CasADi's ``sz_w()``, the work of its virtual machine (618 doubles for a JEMRMS law, while
+    the generated SX code keeps its work in local variables and asks for none).
+
+    Returns
+    -------
+    dict of str to dict
+        Per function name, ``{"ARG": n, "RES": n, "IW": n, "W": n}``.
+    """
+    sizes = {}
+    for f in functions.values():
+        body = re.search(r"int " + re.escape(f.name()) + r"_work\([^)]*\) \{(.*?)\n\}", source, re.S)
+        found = dict(_WORK_SIZE.findall(body.group(1))) if body else {}
+        if set(found) != {"arg", "res", "iw", "w"}:
+            raise RuntimeError(f"cannot read the work sizes of {f.name()} from the generated C")
+        sizes[f.name()] = {key.upper(): int(found[key]) for key in ("arg", "res", "iw", "w")}
+    return sizes
+
+
+def manifest(model, functions, digest, work):
     """The manifest of a model's generated code (``generated/<model>/manifest.json``).
 
     Parameters
@@ -78,6 +103,8 @@ def manifest(model, functions, digest):
     functions : dict of str to casadi.Function
     digest : str
         The :func:`input_hash`.
+    work : dict
+        :func:`work_sizes` of the generated C.
 
     Returns
     -------
@@ -126,12 +153,13 @@ def manifest(model, functions, digest):
         },
         "conventions": " ".join(CONVENTIONS.split()),
         "control_conventions": " ".join(CONTROL_CONVENTIONS.split()),
-        "functions": [_function_entry(f) for f in functions.values()],
+        "functions": [_function_entry(f, work) for f in functions.values()],
     }
 
 
-def dims_header(model, functions, digest):
-    """C header with the model's dimensions and each function's work sizes as macros."""
+def dims_header(model, functions, digest, work):
+    """C header with the model's dimensions and each function's work sizes as macros (``work``:
+    :func:`work_sizes`)."""
     up = model.name.upper()
     lines = [
         f"/* {model.name}: dimensions and work-array sizes of the generated functions.",
@@ -147,8 +175,7 @@ def dims_header(model, functions, digest):
     ]
     totals = {"ARG": 0, "RES": 0, "IW": 0, "W": 0}
     for f in functions.values():
-        sizes = {"ARG": f.sz_arg(), "RES": f.sz_res(), "IW": f.sz_iw(), "W": f.sz_w()}
-        for key, size in sizes.items():
+        for key, size in work[f.name()].items():
             lines.append(f"#define {f.name().upper()}_SZ_{key} {size}")
             totals[key] = max(totals[key], size)
     lines.append("")
@@ -216,9 +243,10 @@ def write_generated(model, functions, folder):
         text = path.read_text()
         if suffix == ".c":
             text = require_inputs(text)
+            work = work_sizes(text, functions)
         path.write_text(_banner(model, digest) + text)
-    (folder / f"{model.name}_model.h").write_text(dims_header(model, functions, digest))
-    text = json.dumps(manifest(model, functions, digest), indent=2, sort_keys=False) + "\n"
+    (folder / f"{model.name}_model.h").write_text(dims_header(model, functions, digest, work))
+    text = json.dumps(manifest(model, functions, digest, work), indent=2, sort_keys=False) + "\n"
     (folder / "manifest.json").write_text(text)
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ctypes
 import re
 
 import numpy as np
@@ -43,6 +44,21 @@ def test_manifest_describes_the_functions(model, symbolic, generated_files):
         f = symbolic[entry["name"][len(model.name) + 1:]]
         assert [i["shape"] for i in entry["inputs"]] == [[f.size1_in(i), f.size2_in(i)] for i in range(f.n_in())]
         assert [o["shape"] for o in entry["outputs"]] == [[f.size1_out(i), f.size2_out(i)] for i in range(f.n_out())]
+
+
+def test_work_sizes_are_those_the_compiled_functions_report(model, generated_files):
+    """The header's and the manifest's work sizes are what the compiled ``<name>_work()``
+    reports (what the runtime checks at init), not CasADi's virtual-machine work."""
+    manifest = load_manifest(model.name, generated_files[0])
+    header = (generated_files[0] / f"{model.name}_model.h").read_text()
+    library = ctypes.CDLL(str(generated_files[1]))
+    for entry in manifest["functions"]:
+        sizes = [ctypes.c_longlong(-1) for _ in range(4)]       # casadi_int: long long
+        assert getattr(library, entry["name"] + "_work")(*map(ctypes.byref, sizes)) == 0
+        reported = dict(zip(("sz_arg", "sz_res", "sz_iw", "sz_w"), (x.value for x in sizes)))
+        assert entry["work"] == reported, entry["name"]
+        for key, size in reported.items():
+            assert f"#define {entry['name'].upper()}_{key.upper()} {size}\n" in header
 
 
 def test_outputs_are_dense(symbolic):
