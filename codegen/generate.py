@@ -76,8 +76,15 @@ def work_sizes(source, functions):
     """The work sizes each function's generated ``<name>_work()`` reports, read from the C.
 
     They are what the runtime checks at init and what its static arrays must hold; they are not
-    CasADi's ``sz_w()``, the work of its virtual machine (618 doubles for a JEMRMS law, while
-    the generated SX code keeps its work in local variables and asks for none).
+    CasADi's ``sz_w()``, the work of its virtual machine (hundreds of doubles for a JEMRMS law,
+    while the generated SX code keeps its work in local variables and asks for none).
+
+    Parameters
+    ----------
+    source : str
+        The generated C.
+    functions : dict of str to casadi.Function
+        The functions in it.
 
     Returns
     -------
