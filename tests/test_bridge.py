@@ -66,3 +66,39 @@ def test_pinocchio_casadi_gives_the_same_functions(model, symbolic, numeric):
         M_val = np.array(f(q_val))
         M_val = np.triu(M_val) + np.triu(M_val, 1).T
         assert_rel(np.array(symbolic["mass"](q_val)), M_val, 1e-12, "M vs pinocchio.casadi")
+
+
+_RIGHT_ANGLE_URDF = """<robot name="right_angle">
+  <link name="base"/>
+  <link name="arm"><inertial><origin xyz="0.5 0 0"/><mass value="2"/>
+    <inertia ixx="0.1" iyy="0.2" izz="0.3" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="tool"><inertial><origin xyz="0 0 0.1"/><mass value="1"/>
+    <inertia ixx="0.01" iyy="0.02" izz="0.03" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="arm"/>
+    <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <joint name="mount" type="fixed"><parent link="arm"/><child link="tool"/>
+    <origin xyz="1 0 0" rpy="0 PITCH 0"/></joint>
+</robot>
+"""
+
+
+@pytest.mark.parametrize("pitch, snapped", [("1.5707963267948966", True), ("0.3", False)])
+def test_bridge_snaps_the_roundoff_of_right_angles_only(tmp_path, pitch, snapped):
+    import casadi as ca
+    import pinocchio as pin
+
+    urdf = tmp_path / "right_angle.urdf"
+    urdf.write_text(_RIGHT_ANGLE_URDF.replace("PITCH", pitch))
+    assert _run(urdf, tmp_path, "--frame", "tool").returncode == 0
+    frame = ca.Function.load(str(tmp_path / "frame_tool.casadi"))
+    q, v = ca.SX.sym("q", 1), ca.SX.sym("v", 1)
+    R = frame(q, v)[1]
+    # R = Rz(q) Ry(pitch): its (2, 2) entry is cos(pitch), 6e-17 for pi/2 unless snapped
+    assert R[2, 2].is_zero() == snapped
+    assert R[2, 1].is_zero()                       # sin(0) of the rpy's roll: exact already
+    numeric = pin.buildModelFromUrdf(str(urdf))
+    data = numeric.createData()
+    for angle in (0.3, -2.0):
+        pin.framesForwardKinematics(numeric, data, np.array([angle]))
+        expected = data.oMf[numeric.getFrameId("tool")].rotation
+        assert np.abs(np.array(ca.DM(ca.substitute(R, q, angle))) - expected).max() <= 1e-15

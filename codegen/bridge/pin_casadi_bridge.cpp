@@ -31,6 +31,7 @@
 #include <pinocchio/multibody.hpp>
 #include <pinocchio/parsers/urdf.hpp>
 
+#include <cmath>
 #include <cstdlib>
 #include <iostream>
 #include <stdexcept>
@@ -233,6 +234,47 @@ namespace
       {to_sx(data.com[jid]), to_sx(Jcom), SX(data.mass[jid])}, {"com", "Jcom", "mass"});
   }
 
+  // Round-off of the URDF's angles, set to what it stands for: cos(pi/2) = 6e-17 and the like
+  // become 0 and 1 exactly, so a right angle keeps the placements and inertias sparse on SX
+  // (CasADi drops products with an exact zero).  Entries within kRoundoff of 0 or +-1
+  // (rotations), of 0 (translations and lever arms, m) and of 0 relative to the largest
+  // entry (rotational inertias) are snapped; nothing else changes.
+  constexpr double kRoundoff = 1e-14;
+
+  double snap(double x, double scale)
+  {
+    if (std::abs(x) < kRoundoff * scale)
+      return 0.0;
+    if (scale == 1.0 && std::abs(std::abs(x) - 1.0) < kRoundoff)
+      return x > 0.0 ? 1.0 : -1.0;
+    return x;
+  }
+
+  void snap_placement(pinocchio::SE3 & M)
+  {
+    Eigen::Matrix3d R = M.rotation();
+    Eigen::Vector3d t = M.translation();
+    R = R.unaryExpr([](double x) { return snap(x, 1.0); });
+    t = t.unaryExpr([](double x) { return snap(x, 1.0); });
+    M = pinocchio::SE3(R, t);
+  }
+
+  void snap_roundoff(Model & model)
+  {
+    for (auto & M : model.jointPlacements)
+      snap_placement(M);
+    for (auto & frame : model.frames)
+      snap_placement(frame.placement);
+    for (auto & I : model.inertias)
+    {
+      Eigen::Vector3d c = I.lever().unaryExpr([](double x) { return snap(x, 1.0); });
+      Eigen::Matrix3d J = I.inertia().matrix();
+      const double scale = J.cwiseAbs().maxCoeff();
+      J = J.unaryExpr([scale](double x) { return snap(x, scale); });
+      I = pinocchio::Inertia(I.mass(), c, pinocchio::Symmetric3(J));
+    }
+  }
+
   Model load_model(const Options & opt)
   {
     Model model;
@@ -245,6 +287,7 @@ namespace
       throw ModelError("cannot build a model from '" + opt.urdf + "': " + e.what());
     }
     model.gravity.linear(Eigen::Vector3d(opt.gravity[0], opt.gravity[1], opt.gravity[2]));
+    snap_roundoff(model);
     return model;
   }
 } // namespace

@@ -133,7 +133,7 @@
   <joint name="sfa_grapple" type="fixed">
     <parent link="jemrms_wrist_roll_link"/>
     <child link="sfa_base"/>
-    <origin xyz="1.09 0 0" rpy="0 1.5707963 0"/>
+    <origin xyz="1.09 0 0" rpy="0 1.5707963267948966 0"/>
   </joint>
 
   <!-- SFA base with its grapple fixture: 18 kg, cylinder L 0.05 m, r 0.2 m,
