@@ -1,10 +1,13 @@
-"""The Pinocchio-CasADi bridge: errors it reports, and agreement with pinocchio.casadi."""
+"""The Pinocchio-CasADi bridge: errors it reports, its snapping of round-off, and agreement with
+pinocchio.casadi."""
 
 from __future__ import annotations
 
 import subprocess
 
+import casadi as ca
 import numpy as np
+import pinocchio as pin
 import pytest
 
 import codegen.bridge as bridge
@@ -84,9 +87,6 @@ _RIGHT_ANGLE_URDF = """<robot name="right_angle">
 
 @pytest.mark.parametrize("pitch, snapped", [("1.5707963267948966", True), ("0.3", False)])
 def test_bridge_snaps_the_roundoff_of_right_angles_only(tmp_path, pitch, snapped):
-    import casadi as ca
-    import pinocchio as pin
-
     urdf = tmp_path / "right_angle.urdf"
     urdf.write_text(_RIGHT_ANGLE_URDF.replace("PITCH", pitch))
     assert _run(urdf, tmp_path, "--frame", "tool").returncode == 0

@@ -241,22 +241,27 @@ namespace
   // entry (rotational inertias) are snapped; nothing else changes.
   constexpr double kRoundoff = 1e-14;
 
-  double snap(double x, double scale)
+  double snap_zero(double x, double scale)
   {
-    if (std::abs(x) < kRoundoff * scale)
-      return 0.0;
-    if (scale == 1.0 && std::abs(std::abs(x) - 1.0) < kRoundoff)
+    return std::abs(x) < kRoundoff * scale ? 0.0 : x;
+  }
+
+  double snap_rotation_entry(double x)
+  {
+    if (std::abs(std::abs(x) - 1.0) < kRoundoff)
       return x > 0.0 ? 1.0 : -1.0;
-    return x;
+    return snap_zero(x, 1.0);
+  }
+
+  Eigen::Vector3d snap_length(const Eigen::Vector3d & t)
+  {
+    return t.unaryExpr([](double x) { return snap_zero(x, 1.0); });
   }
 
   void snap_placement(pinocchio::SE3 & M)
   {
-    Eigen::Matrix3d R = M.rotation();
-    Eigen::Vector3d t = M.translation();
-    R = R.unaryExpr([](double x) { return snap(x, 1.0); });
-    t = t.unaryExpr([](double x) { return snap(x, 1.0); });
-    M = pinocchio::SE3(R, t);
+    const Eigen::Matrix3d R = M.rotation().unaryExpr([](double x) { return snap_rotation_entry(x); });
+    M = pinocchio::SE3(R, snap_length(M.translation()));
   }
 
   void snap_roundoff(Model & model)
@@ -267,11 +272,10 @@ namespace
       snap_placement(frame.placement);
     for (auto & I : model.inertias)
     {
-      Eigen::Vector3d c = I.lever().unaryExpr([](double x) { return snap(x, 1.0); });
       Eigen::Matrix3d J = I.inertia().matrix();
       const double scale = J.cwiseAbs().maxCoeff();
-      J = J.unaryExpr([scale](double x) { return snap(x, scale); });
-      I = pinocchio::Inertia(I.mass(), c, pinocchio::Symmetric3(J));
+      J = J.unaryExpr([scale](double x) { return snap_zero(x, scale); });
+      I = pinocchio::Inertia(I.mass(), snap_length(I.lever()), pinocchio::Symmetric3(J));
     }
   }
 
