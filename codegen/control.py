@@ -169,9 +169,10 @@ class _Affine:
     def at(self, vdot_b):
         """``qddot_r`` for a given ``Vdot_b``."""
         b = self.b0 if self.E is None else self.b0 - ca.mtimes(self.E, vdot_b)
-        return self._out(self.solver.forward(b))
+        return self.from_coordinates(self.solver.forward(b))
 
-    def _out(self, y):
+    def from_coordinates(self, y):
+        """``qddot_r`` from its first ``m`` coordinates ``y`` along ``Q_1`` (the rest: ``tail``)."""
         qddot = self.solver.apply_q(list(y) + self.tail)
         return qddot if self.extra is None else qddot + self.extra
 
@@ -239,11 +240,11 @@ def _resolve_base_acceleration(Q, law, syms):
         known = known + ca.mtimes(Q.H_bm, law.extra)
     if law.E is None:
         vdot_b = solve_square(Q.H_b, -known)
-        return vdot_b, law._out([y0[i] for i in range(m)])
+        return vdot_b, law.from_coordinates([y0[i] for i in range(m)])
     Y = ca.horzcat(*[ca.vertcat(*solver.forward(law.E[:, j])) for j in range(k)])
     vdot_b = solve_square(Q.H_b - ca.mtimes(C1, Y), -known)
     y = y0 - ca.mtimes(Y, vdot_b)
-    return vdot_b, law._out([y[i] for i in range(m)])
+    return vdot_b, law.from_coordinates([y[i] for i in range(m)])
 
 
 def _torque(Q, pf, qddot_r, vdot_b, form):
@@ -276,15 +277,17 @@ def derive_control(model, pin_functions):
     laws = {}
     # (d/dt H_bm) qdot two ways and the torque two ways (the same values): each law keeps the
     # combination with the fewest operations.
-    for rate, torque in (("rnea", "crba"), ("rnea", "rnea"), ("crba", "crba"), ("crba", "rnea")):
+    for rate in ("rnea", "crba"):
         Q = _Quantities(model, pin_functions, syms, coupling_rate=rate)
         for mode in MODES:
             vdot_b, qddot_r = _resolve_base_acceleration(Q, _qddot_r(Q, mode, syms), syms)
-            tau = _torque(Q, pin_functions, qddot_r, vdot_b, torque)
-            outputs = {"tau": tau, "qddot_r": qddot_r, "vdot_b": vdot_b, "detA": Q.detA, "momentum": Q.L_mom}
-            law = sx_function(f"{model.name}_ctrl_{mode}", [syms[n] for n in names_in],
-                              [outputs[n] for n in names_out], names_in, names_out)
-            key = f"ctrl_{mode}"
-            if key not in laws or law.n_instructions() < laws[key].n_instructions():
-                laws[key] = law
+            for torque in ("crba", "rnea"):
+                tau = _torque(Q, pin_functions, qddot_r, vdot_b, torque)
+                outputs = {"tau": tau, "qddot_r": qddot_r, "vdot_b": vdot_b, "detA": Q.detA,
+                           "momentum": Q.L_mom}
+                law = sx_function(f"{model.name}_ctrl_{mode}", [syms[n] for n in names_in],
+                                  [outputs[n] for n in names_out], names_in, names_out)
+                key = f"ctrl_{mode}"
+                if key not in laws or law.n_instructions() < laws[key].n_instructions():
+                    laws[key] = law
     return laws

@@ -207,10 +207,6 @@ class MinNormSolver:
             rows.append(z)
         return rows
 
-    def from_complement(self, y):
-        """``Q_2 y`` for a column ``y`` (``n - m``): a vector of the null space of ``J``."""
-        return self.apply_q([ca.SX(0)] * self.m + [y[i] for i in range(self.n - self.m)])
-
     def forward(self, b):
         """``R^{-T} b`` for a column ``b`` (m), as a list: ``J^+ b = Q [R^{-T} b; 0]``."""
         y = [None] * self.m

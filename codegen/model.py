@@ -163,6 +163,14 @@ class RobotModel:
         return [self.task.index(c) for c in self.control.mc_task]
 
     @property
+    def mc_momentum_rows(self):
+        """Indices, into a linear momentum ``[x, y, z]``, of the rows the MC law holds when
+        ``[control].mc_momentum`` names axes (empty for ``"coupling"``)."""
+        if self.control.mc_momentum == "coupling":
+            return []
+        return [TWIST_COMPONENTS.index(a) for a in self.control.mc_momentum]
+
+    @property
     def subtree_joint(self):
         """The first actuated joint: the root of the manipulator's subtree."""
         return self.actuated_joints[0]

@@ -13,8 +13,6 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-_AXES = ("x", "y", "z")
-
 
 def _skew(w):
     return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
@@ -98,8 +96,7 @@ class ReferenceController:
         mass = self.data.mass[self.subtree]
         pin.framesForwardKinematics(self.pm, self.data, q)
         R_b = self.data.oMf[self.base].rotation
-        rows = [_AXES.index(a) for a in model.control.mc_momentum]
-        return (mass * R_b.T @ Jsub[:, k:])[rows]
+        return (mass * R_b.T @ Jsub[:, k:])[model.mc_momentum_rows]
 
     def momentum_map_dot_qdot(self, q, v):
         if self.model.control.mc_momentum == "coupling":

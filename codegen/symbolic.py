@@ -39,8 +39,6 @@ import numpy as np
 from .equivalence import sx_function
 from .linalg import gram_det, gram_det_of_rows, signed_det
 
-_AXES = ("x", "y", "z")
-
 
 @dataclass(frozen=True)
 class Term:
@@ -66,8 +64,7 @@ def momentum_matrix(model, pin_functions, q, H_bm, R_b):
     if model.control.mc_momentum == "coupling":
         return H_bm
     _, J_com, mass = pin_functions["subtree"](q)
-    rows = [_AXES.index(a) for a in model.control.mc_momentum]
-    return (mass * ca.mtimes(R_b.T, J_com[:, model.k:]))[rows, :]
+    return (mass * ca.mtimes(R_b.T, J_com[:, model.k:]))[model.mc_momentum_rows, :]
 
 
 def _mc_authority(model, J_e, H_mom):
