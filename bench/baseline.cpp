@@ -155,6 +155,7 @@ struct Quantities {
     MatMA H_mom;
     VecM L_mom;
     double detA;
+    double margin;
 };
 
 void compute_subtree_momentum_map(Quantities &Q, const VecA &qdot)
@@ -242,9 +243,10 @@ void quantities(const double *q, const double *v, const double *ref, const doubl
     rotate_rows(Rt, drift, Q.drift);
 
     // resolved acceleration (eq. 15), world frame, then into the je_frame
-    const Eigen::Map<const Eigen::Vector3d> p_d(ref);
-    const Eigen::Map<const Eigen::Matrix3d> R_d(ref + 3);
-    const Eigen::Map<const Vec6> V_d(ref + 12), A_d(ref + 18), Kp(gains), Kd(gains + 6);
+    const Eigen::Map<const Eigen::Vector3d> p_d(ref + FBM_REF_P_D);
+    const Eigen::Map<const Eigen::Matrix3d> R_d(ref + FBM_REF_R_D);
+    const Eigen::Map<const Vec6> V_d(ref + FBM_REF_V_D), A_d(ref + FBM_REF_VDOT_D);
+    const Eigen::Map<const Vec6> Kp(gains + FBM_GAIN_KP), Kd(gains + FBM_GAIN_KD);
     Vec6 error;
     error << p_d - p, vee_skew(R_d * R.transpose());
     const Vec6 V_e = S->Jw * vr;
@@ -254,6 +256,13 @@ void quantities(const double *q, const double *v, const double *ref, const doubl
     Eigen::Matrix<double, NT + NB, NA> A;
     A << Q.J_e, Q.H_bm;
     Q.detA = det_measure(A);
+    {  // reaction margin k / (|H_bm|_F |(H_bm P_Je)^+|_F), |(H P)^+|_F^2 = tr((H P H^T)^-1)
+        MinNorm solver;
+        solver.compute(Q.J_e);
+        const MatAB Ht = Q.H_bm.transpose();
+        const MatBB HPHt = Q.H_bm * (Ht - solver.solve((Q.J_e * Ht).eval()));
+        Q.margin = NB / (Q.H_bm.norm() * std::sqrt(Eigen::PartialPivLU<MatBB>(HPHt).inverse().trace()));
+    }
 
     const VecA qdot = vr.tail<NA>();
     if (S->coupling) {
@@ -444,7 +453,7 @@ void ctrl(int mode, const double *q, const double *v, const double *ref, const d
             pin::computeJointJacobiansTimeVariation(S->model, *S->data, CRef(Map(q, NV)), CRef(Map(v, NV)));
             rate = subtree_momentum_rate(Q, qdot);
         }
-        const Eigen::Map<const VecM> Kmc(gains + 12 + NB), hold(mom_hold);
+        const Eigen::Map<const VecM> Kmc(gains + FBM_GAIN_KMC), hold(mom_hold);
         A_mc.bottomRows<NM>() = Q.H_mom;
         b_mc.tail<NM>() = (Kmc.array() * (hold - Q.L_mom).array()).matrix() - rate;
         MinNorm solver;
@@ -457,12 +466,13 @@ void ctrl(int mode, const double *q, const double *v, const double *ref, const d
         g0 = solver.solve(Q.Vdot_r - Q.drift);
         G = -solver.solve(Q.J_eb);
         if (mode == 0) {
-            const Eigen::Map<const VecB> Kvs(gains + 12);
+            const Eigen::Map<const VecB> Kvs(gains + FBM_GAIN_KVS);
             const VecB w = (Kvs.array() * v_b.array()).matrix() - hbm_dot_qdot(q, v);
             const MatAB Ht = Q.H_bm.transpose();
             const MatAB PHt = Ht - solver.solve((Q.J_e * Ht).eval());
             const MatBB HPHt = Q.H_bm * PHt;
             g0 += PHt * Eigen::PartialPivLU<MatBB>(HPHt).solve(w);
+            g0 -= gains[FBM_GAIN_KL] * (qdot - solver.solve((Q.J_e * qdot).eval()));  // -K_L P qdot
         }
     }
     VecB vdot_b;
@@ -477,11 +487,13 @@ void ctrl(int mode, const double *q, const double *v, const double *ref, const d
     const VecA qddot_r = g0 + G * vdot_b;
     const VecA tau = Q.H_m * qddot_r + Q.c_m + (S->Dm.array() * qdot.array()).matrix()
                      + Q.H_bm.transpose() * vdot_b;
-    mapped<VecA>(out) = tau;
-    mapped<VecA>(out + NA) = qddot_r;
-    mapped<VecB>(out + 2 * NA) = vdot_b;
-    out[2 * NA + NB] = Q.detA;
-    mapped<VecM>(out + 2 * NA + NB + 1) = Q.L_mom;
+    static const int offsets[FBM_LAW_N_OUT] = FBM_LAW_OUT_OFFSETS;
+    mapped<VecA>(out + offsets[FBM_LAW_OUT_TAU]) = tau;
+    mapped<VecA>(out + offsets[FBM_LAW_OUT_QDDOT_R]) = qddot_r;
+    mapped<VecB>(out + offsets[FBM_LAW_OUT_VDOT_B]) = vdot_b;
+    out[offsets[FBM_LAW_OUT_DETA]] = Q.detA;
+    out[offsets[FBM_LAW_OUT_MARGIN]] = Q.margin;
+    mapped<VecM>(out + offsets[FBM_LAW_OUT_MOMENTUM]) = Q.L_mom;
 }
 
 } // namespace pin_baseline

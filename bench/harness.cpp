@@ -15,6 +15,7 @@
 // (maximum norm-wise relative difference over the states) and every member is checked not to
 // allocate (malloc is counted).
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -56,8 +57,9 @@ extern "C" void *malloc(size_t n)
 namespace {
 
 constexpr int NV = FBM_NV, NB = FBM_NB, NA = FBM_NA, NM = FBM_NMOM, NG = FBM_NGAIN;
-constexpr int NREF = 24;
-constexpr int NOUT = 2 * NA + NB + 1 + NM;  // tau, qddot_r, vdot_b, detA, momentum
+constexpr int NREF = FBM_NREF;
+constexpr int NOUT = FBM_LAW_OUT_TOTAL;  // the laws' outputs, one after the other (FBM_LAW_OUT_*)
+const int OUT_SIZES[FBM_LAW_N_OUT] = FBM_LAW_OUT_SIZES, OUT_OFFSETS[FBM_LAW_N_OUT] = FBM_LAW_OUT_OFFSETS;
 
 double now_ns()
 {
@@ -225,23 +227,30 @@ double rel_diff(const double *a, const double *e, int n)
     return den > 0.0 ? std::sqrt(num / den) : std::sqrt(num);
 }
 
-// the law's outputs block by block: tau, qddot_r, vdot_b, detA, momentum
+// the law's outputs block by block (FBM_LAW_OUT_*)
 double rel_diff_outputs(const double *a, const double *e)
 {
-    const int sizes[5] = {NA, NA, NB, 1, NM};
     double worst = 0.0;
-    int off = 0;
-    for (int b = 0; b < 5; ++b) {
-        worst = std::max(worst, rel_diff(a + off, e + off, sizes[b]));
-        off += sizes[b];
-    }
+    for (int b = 0; b < FBM_LAW_N_OUT; ++b)
+        worst = std::max(worst, rel_diff(a + OUT_OFFSETS[b], e + OUT_OFFSETS[b], OUT_SIZES[b]));
     return worst;
+}
+
+// pointers to each output block of a contiguous output array
+std::array<double *, FBM_LAW_N_OUT> out_blocks(double *out)
+{
+    std::array<double *, FBM_LAW_N_OUT> res;
+    for (int b = 0; b < FBM_LAW_N_OUT; ++b) res[b] = out + OUT_OFFSETS[b];
+    return res;
 }
 
 void gen_ctrl(int mode, const State &s, double *out)
 {
-    const int rc = gen_call(G_CTRL[mode], {s.q, s.v, s.ref, s.mom, s.gains, s.vdb},
-                            {out, out + NA, out + 2 * NA, out + 2 * NA + NB, out + 2 * NA + NB + 1});
+    const auto res = out_blocks(out);
+    const double *in[FBM_LAW_N_IN] = {s.q, s.v, s.ref, s.mom, s.gains, s.vdb};
+    for (int i = 0; i < FBM_LAW_N_IN; ++i) g_arg[i] = in[i];
+    for (int i = 0; i < FBM_LAW_N_OUT; ++i) g_res[i] = res[i];
+    const int rc = G_CTRL[mode].eval(g_arg, g_res, g_iw, g_w, 0);
     if (rc != 0) throw std::runtime_error("generated ctrl failed");
 }
 
@@ -249,9 +258,9 @@ bench::vm::Handle *g_vm[3] = {nullptr, nullptr, nullptr};
 
 void vm_ctrl(int mode, const State &s, double *out)
 {
-    const double *in[6] = {s.q, s.v, s.ref, s.mom, s.gains, s.vdb};
-    double *res[5] = {out, out + NA, out + 2 * NA, out + 2 * NA + NB, out + 2 * NA + NB + 1};
-    if (bench::vm::call(g_vm[mode], in, res) != 0) throw std::runtime_error("VM call failed");
+    const double *in[FBM_LAW_N_IN] = {s.q, s.v, s.ref, s.mom, s.gains, s.vdb};
+    auto res = out_blocks(out);
+    if (bench::vm::call(g_vm[mode], in, res.data()) != 0) throw std::runtime_error("VM call failed");
 }
 
 // ---- JSON ----------------------------------------------------------------------------------

@@ -10,7 +10,8 @@ import numpy as np
 import pinocchio as pin
 
 from codegen.bridge import pinocchio_functions
-from codegen.control import MODES, derive_control, input_layout
+from codegen.contract import MODES, input_layout, pack_gains
+from codegen.control import derive_control
 from codegen.model import TWIST_COMPONENTS, load_model
 from codegen.reference import ReferenceController
 from codegen.scenario import load_scenario, render_params
@@ -65,8 +66,9 @@ def control_inputs(model, count, seed=7, max_condition=(1e3, 1e4, 1e5)):
         out.append({
             "q_all": q, "v_all": v, "ref": ref,
             "mom_hold": rng.normal(0, 0.1, sizes["mom_hold"]),
-            "gains": np.concatenate([rng.uniform(1e2, 2e4, 6), rng.uniform(10, 200, 6),
-                                     rng.uniform(0, 20, k), rng.uniform(10, 200, sizes["mom_hold"])]),
+            "gains": pack_gains(model, kp=rng.uniform(1e2, 2e4, 6), kd=rng.uniform(10, 200, 6),
+                                kvs=rng.uniform(0, 20, k), kmc=rng.uniform(10, 200, sizes["mom_hold"]),
+                                kl=rng.uniform(0.5, 5)),
             "vdot_b_meas": rng.normal(0, 0.1, k),
             "tau": rng.normal(0.0, 1.0, n),
         })

@@ -35,7 +35,7 @@ sys.path.insert(0, str(REPO / "bench"))
 
 from prepare import LOOP_SCENARIO, prepare  # noqa: E402
 
-from codegen.control import MODES, output_layout  # noqa: E402
+from codegen.contract import MODES, output_layout  # noqa: E402
 from codegen.reference import ReferenceController  # noqa: E402
 
 MODELS = ("planar3", "jemrms_sfa")

@@ -44,8 +44,8 @@ import numpy as np
 import scipy.linalg as sla
 
 from . import lmi
-from .control import MODES, REF_SIZE, derive_control, input_layout
-from .logs import LOG_MODES
+from .contract import MODES, REF_SIZE, gain_slices, input_layout
+from .control import derive_control
 from .paths import OUT_DIR
 
 #: Default number of points frozen along a run (more are added near the switchings and |det A|'s
@@ -59,7 +59,7 @@ DEFAULT_ZETA_MIN = 0.01
 #: models, against a tolerance of 3e-5 to 5e-4).
 MARGINAL_REL = 1e-6
 GROUPS = ("base", "tip", "self")
-_MODE_INDEX = {name: i for i, name in enumerate(LOG_MODES)}
+_MODE_INDEX = {name: i for i, name in enumerate(MODES)}
 
 
 def _vee_skew(R):
@@ -386,7 +386,16 @@ def switching_rows(run):
     of the new mode (the supervisor decided at ``row - 1``)."""
     modes = run["mode"].astype(int)
     rows = np.flatnonzero(np.diff(modes)) + 1
-    return [(int(r), LOG_MODES[int(modes[r - 1])], LOG_MODES[int(modes[r])]) for r in rows]
+    return [(int(r), MODES[int(modes[r - 1])], MODES[int(modes[r])]) for r in rows]
+
+
+def first_exit_row(run):
+    """The first row in VS after a stretch inside the neighbourhood (from there on the runtime
+    applies the ``after_exit`` self-motion damping), or ``None``."""
+    for row, _, to_mode in switching_rows(run):
+        if to_mode == "vs":
+            return row
+    return None
 
 
 def valid_rows(run):
@@ -431,7 +440,7 @@ class _Points:
 
     def __getitem__(self, r):
         run = self.run
-        return OperatingPoint(row=int(r), t=float(run.t[r]), mode=LOG_MODES[int(run["mode"][r])],
+        return OperatingPoint(row=int(r), t=float(run.t[r]), mode=MODES[int(run["mode"][r])],
                               q=self.Q[r], v=self.V[r], ref=self.refs[r], mom_hold=self.held[r],
                               vdot_b=self.vdb[r], detA=float(run["detA"][r]), status=int(run["status"][r]))
 
@@ -470,6 +479,37 @@ def _point_record(loop, op, gains, zeta_min):
         }
         rec["modes"][mode]["_sys"] = sys
     return rec
+
+
+def _self_motion_record(loop, op, gains, kl, row, exit_row):
+    """The rightmost self-motion pole of the VS loop at a point, without the self-motion damping
+    and with ``K_L = kl`` (``None`` when the scenario sets no ``kl``), whichever the run used."""
+    k_l = gain_slices(loop.model)["kl"]
+    rec = {"t": op.t, "after_exit": exit_row is not None and row >= exit_row}
+    for key, value in (("without", 0.0), ("with", kl)):
+        if value is None:
+            rec[key] = None
+            continue
+        g = np.array(gains, float)
+        g[k_l] = value
+        sys, info = loop.linearize("vs", op.q, op.v, op.ref, op.mom_hold, g, op.vdot_b, details=True)
+        modal = modal_analysis(sys, info["coordinates"], loop.k)
+        w = modal["poles"]
+        rec[key] = max((float(w[i].real) for i in range(len(w)) if modal["group"][i] == "self"), default=None)
+    return rec
+
+
+def _self_motion_summary(records, kl):
+    """Largest rightmost self-motion pole of VS before and after the first exit, with and
+    without the damping (the run's own setting aside)."""
+    out = {"kl": kl}
+    for phase, after in (("before_exit", False), ("after_exit", True)):
+        recs = [r for r in records if r["after_exit"] == after]
+        out[phase] = {}
+        for key in ("without", "with"):
+            vals = [(r[key], r["t"]) for r in recs if r[key] is not None]
+            out[phase][key] = None if not vals else dict(zip(("value", "t"), max(vals)))
+    return out
 
 
 def _intervals(times, flags):
@@ -670,11 +710,17 @@ def analyze(ref, out_dir=OUT_DIR, *, log_dir=None, points=DEFAULT_POINTS, bode_t
     run = load_run(scenario.ref, log_dir)
     model = scenario.model
     loop = closed_loop(model)
-    gains = scenario.gains
+    exit_row = first_exit_row(run)
+
+    def gains(row):  # K_L as the runtime set it at that row
+        return scenario.law_gains(exited=exit_row is not None and row >= exit_row)
+
     R0 = np.array(loop.terms["tip"](run.stack("q")[0])[1])
     pts = _Points(scenario, run, R0)
     rows = select_rows(run, points)
-    recs = [_point_record(loop, pts[r], gains, zeta_min) for r in rows]
+    recs = [_point_record(loop, pts[r], gains(r), zeta_min) for r in rows]
+    kl = scenario.params["kl"] if scenario.params["kl"] > 0 else None
+    self_motion = [_self_motion_record(loop, pts[r], gains(r), kl, r, exit_row) for r in rows]
 
     # frequency responses at chosen points, every mode
     bode = []
@@ -693,7 +739,7 @@ def analyze(ref, out_dir=OUT_DIR, *, log_dir=None, points=DEFAULT_POINTS, bode_t
     for row, from_mode, to_mode in switching_rows(run):
         if row - 1 not in valid or row not in valid:
             continue
-        rec = _switching_record(loop, pts[row - 1], pts[row], gains, from_mode, to_mode, rates)
+        rec = _switching_record(loop, pts[row - 1], pts[row], gains(row), from_mode, to_mode, rates)
         rec["kind"] = "entry" if from_mode == "vs" else "exit"
         switching.append(rec)
 
@@ -714,6 +760,7 @@ def analyze(ref, out_dir=OUT_DIR, *, log_dir=None, points=DEFAULT_POINTS, bode_t
             "marginal_rel": MARGINAL_REL, "zeta_min": zeta_min,
         },
         "summary": {m: _summary(recs, m) for m in MODES},
+        "self_motion": {"summary": _self_motion_summary(self_motion, kl), "points": self_motion},
         "points": recs,
         "bode": bode,
         "switching": switching,
@@ -725,6 +772,7 @@ def analyze(ref, out_dir=OUT_DIR, *, log_dir=None, points=DEFAULT_POINTS, bode_t
             "poles": plot_pole_migration(result, folder / f"{scenario.name}_poles"),
             "damping": plot_damping(result, folder / f"{scenario.name}_damping"),
             "bode": plot_bode(result, folder / f"{scenario.name}_bode"),
+            "self": plot_self_motion(result, folder / f"{scenario.name}_self"),
         }
         result["figures"] = {k: Path(v).relative_to(out_dir / "analysis").as_posix()
                              for k, v in result["figures"].items()}
@@ -846,6 +894,32 @@ def plot_damping(result, stem):
     return _save(fig, stem)
 
 
+def plot_self_motion(result, stem):
+    """The rightmost self-motion pole of the VS loop along the run, with and without ``K_L``."""
+    plt = _plt()
+    data = result["self_motion"]
+    points = data["points"]
+    t = [p["t"] for p in points]
+    fig, ax = plt.subplots(figsize=(11, 4.5))
+    ax.plot(t, [np.nan if p["without"] is None else p["without"] for p in points], color="tab:red", lw=1.2,
+            label="VS without self-motion damping (the printed law)")
+    if data["summary"]["kl"] is not None:
+        ax.plot(t, [np.nan if p["with"] is None else p["with"] for p in points], color="tab:blue", lw=1.2,
+                label=f"VS with K_L = {data['summary']['kl']:g} 1/s")
+    if result["run"]["t_out"] is not None and result["run"]["t_out"] >= 0:
+        ax.axvline(result["run"]["t_out"], color="k", lw=0.8, ls="--", label="t_out (first exit)")
+    ax.axhline(0.0, color="k", lw=0.6)
+    ax.set_yscale("symlog", linthresh=0.01)
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("largest Re of a self-motion pole (1/s)")
+    _shade_windows(ax, result)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.suptitle(f"{result['ref']}: the VS law's self-motion, frozen closed loop (shaded: the neighbourhood)")
+    fig.tight_layout()
+    return _save(fig, stem)
+
+
 def plot_bode(result, stem):
     """Frequency responses from the base force disturbance to the base deflection."""
     plt = _plt()
@@ -926,7 +1000,17 @@ def _scenario_html(r):
         parts.append("</table>")
     else:
         parts.append("<p>No mode switch in this run.</p>")
-    for key in ("damping", "poles", "bode"):
+    sm = r.get("self_motion", {}).get("summary")
+    if sm:
+        def cell(x):
+            return "-" if x is None else f"{x['value']:.3g} 1/s at t = {x['t']:.3f} s"
+        parts.append("<table><tr><th>VS law, rightmost self-motion pole</th><th>without K_L</th>"
+                     f"<th>with K_L = {_fmt(sm['kl'])} 1/s</th></tr>")
+        for phase in ("before_exit", "after_exit"):
+            parts.append(f"<tr><td>{phase.replace('_', ' ')}</td><td>{cell(sm[phase]['without'])}</td>"
+                         f"<td>{cell(sm[phase]['with'])}</td></tr>")
+        parts.append("</table>")
+    for key in ("damping", "poles", "bode", "self"):
         fig = r.get("figures", {}).get(key)
         if fig:
             parts.append(f"<p><img src='{fig}' alt='{key}'><br><a href='{Path(fig).with_suffix('.svg').as_posix()}'>"
@@ -993,6 +1077,15 @@ def _print_summary(result):
               f"{when(un['base']['first'])}; tip: first unstable {when(un['tip']['first'])}; "
               f"self-motion: largest Re {self_max:.3g} 1/s "
               f"at {g['self']['t']:.3f} s")
+    sm = result["self_motion"]["summary"]
+    for phase in ("before_exit", "after_exit"):
+        cells = []
+        for key, label in (("without", "without K_L"), ("with", f"with K_L = {sm['kl']}")):
+            x = sm[phase][key]
+            if x is not None:
+                cells.append(f"{label} {x['value']:.3g} 1/s at {x['t']:.3f} s")
+        if cells:
+            print(f"  VS self-motion, rightmost pole {phase.replace('_', ' ')}: " + "; ".join(cells))
     for sw in result["switching"]:
         rate = sw["common_decay_rate"]
         extra = "" if rate is None else f"; best common rate {rate['alpha']:.4g} 1/s"

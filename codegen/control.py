@@ -7,12 +7,15 @@ inputs
     ``ref`` (24): the desired tip pose and motion, world frame: ``p_d`` (3), ``R_d`` (9,
     column-major), ``V_d`` (6, ``[v; w]``), ``Vdot_d`` (6);
     ``mom_hold`` (k_mom): the momentum sampled at ``t_in`` (read by ``ctrl_mc`` only);
-    ``gains`` (12 + k + k_mom): ``K_p`` (6), ``K_d`` (6) over the twist components (rows outside
-    the task are ignored), ``K_vs`` (k), ``K_mc`` (k_mom), all diagonal;
+    ``gains``: ``K_p`` (6), ``K_d`` (6) over the twist components (rows outside the task are
+    ignored), ``K_vs`` (k), ``K_mc`` (k_mom), all diagonal, and the self-motion damping ``K_L``
+    (1/s; :func:`codegen.contract.gain_layout`);
     ``vdot_b_meas`` (k): a measured base acceleration (read when ``base_acceleration = delayed``).
 outputs
     ``tau`` (n, eq. 17), ``qddot_r`` (n), ``vdot_b`` (k, the ``Vdot_b`` the law used),
-    ``detA`` (1), ``momentum`` (k_mom, the momentum ``ctrl_mc`` holds, for sample-and-hold).
+    ``detA`` (1), ``margin`` (1, the reaction margin ``k / (|H_bm|_F |(H_bm P_Je)^+|_F)`` in
+    [0, 1], the dimensionless distance of the VS law from its singularity: docs/design.md),
+    ``momentum`` (k_mom, the momentum ``ctrl_mc`` holds, for sample-and-hold).
 
 The laws (section 2 of the SPEC; eq. N are the paper's):
 
@@ -27,7 +30,9 @@ The laws (section 2 of the SPEC; eq. N are the paper's):
   ``zeta = (H_bm P_Je)^+ (F_r - Hdot_bm qdot [+ H_bm J_e^+ Jdot_e qdot, eq. 37])``,
   ``F_r = K_vs v_b``; computed as ``Q_2 (H Q_2)^+ w`` with ``J_e^T = Q [R; 0]`` (Householder) and
   ``Q_2`` the last ``n - m`` columns of ``Q`` (equal to ``P (H P)^+ w``, ``P = Q_2 Q_2^T``, for a
-  full-rank ``H P``), or as ``beta n w`` with ``beta = 1/det A`` (eq. 26);
+  full-rank ``H P``), or as ``beta n w`` with ``beta = 1/det A`` (eq. 26); plus the self-motion
+  damping ``- K_L P_Je qdot`` (ours, not the paper's: docs/design.md), which for a square ``A``
+  is the load-force command ``F_r = K_vs v_b - K_L (L_bm - H_bm J_e^+ J_e qdot)``;
 * VS off: the null-space term removed (``beta = 0``, eq. 26);
 * MC (eqs. 13, 16, 28-32, 38): ``qddot_r = A_mc^+ ([rhs_mc; F_r - Hdot_mom qdot])`` with the
   kept tip rows and the momentum rows, ``F_r = K_mc (mom_hold - L_mom)``, no null-space term;
@@ -44,11 +49,9 @@ import casadi as ca
 import numpy as np
 
 from .equivalence import sx_function
-from .linalg import MinNormSolver, cofactor_null_vector, signed_det, solve_square
+from .contract import MODES, REF, gain_slices, input_layout, output_layout
+from .linalg import MinNormSolver, cofactor_null_vector, frobenius_margin, signed_det, solve_square
 from .symbolic import momentum_matrix
-
-MODES = ("vs", "vs_off", "mc")
-REF_SIZE = 24
 
 
 def _blockdiag(R):
@@ -59,19 +62,6 @@ def _blockdiag(R):
 def _vee_skew(R):
     """``vee((R - R^T) / 2)``: ``sin(angle) axis`` of a rotation matrix."""
     return 0.5 * ca.vertcat(R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1])
-
-
-def input_layout(model):
-    """Names and sizes of the control laws' inputs, in order."""
-    k, k_mom = model.k, model.control.momentum_rows(model.k)
-    return (("q_all", model.nv), ("v_all", model.nv), ("ref", REF_SIZE), ("mom_hold", k_mom),
-            ("gains", 12 + k + k_mom), ("vdot_b_meas", k))
-
-
-def output_layout(model):
-    """Names and sizes of the control laws' outputs, in order."""
-    return (("tau", model.n), ("qddot_r", model.n), ("vdot_b", model.k), ("detA", 1),
-            ("momentum", model.control.momentum_rows(model.k)))
 
 
 class _Quantities:
@@ -108,6 +98,8 @@ class _Quantities:
             self.detA = self.J_solver.det_r() * signed_det(self.B)
         else:
             self.detA = signed_det(ca.mtimes(self.A, self.A.T))
+        # |(H_bm P_Je)^+|_F = |B^+|_F: Q_2 has orthonormal columns
+        self.margin = frobenius_margin(self.H_bm, self.B)
         self._reference(syms["ref"], syms["gains"], p, R, J_w, to_base, rows)
         self._momentum(pf, R_b)
         self.spring = (np.diag(model.base_damping) @ self.v_b
@@ -126,11 +118,12 @@ class _Quantities:
         return ca.jtimes(H_bm_u, self.q, self.v)
 
     def _reference(self, ref, gains, p, R, J_w, to_base, rows):
-        p_d, R_d = ref[0:3], ca.reshape(ref[3:12], 3, 3)
-        V_d, A_d = ref[12:18], ref[18:24]
+        p_d, R_d = ref[REF["p_d"]], ca.reshape(ref[REF["R_d"]], 3, 3)
+        V_d, A_d = ref[REF["V_d"]], ref[REF["Vdot_d"]]
         error = ca.vertcat(p_d - p, _vee_skew(ca.mtimes(R_d, R.T)))
         V_e = ca.mtimes(J_w, self.v)
-        Vdot_r = A_d + gains[6:12] * (V_d - V_e) + gains[0:6] * error
+        g = gain_slices(self.model)
+        Vdot_r = A_d + gains[g["kd"]] * (V_d - V_e) + gains[g["kp"]] * error
         self.Vdot_r = ca.mtimes(to_base, Vdot_r)[rows]
 
     def _momentum(self, pf, R_b):
@@ -191,23 +184,32 @@ def _nullspace_term(Q, w):
     return [y[i] for i in range(y.size1())], None
 
 
+def _self_motion_damping(Q, gains, tail):
+    """``tail - K_L Q_2^T qdot``: the null-space coordinates of ``qddot_r`` with the self-motion
+    damping ``- K_L P_Je qdot`` added (``P_Je = Q_2 Q_2^T``; docs/design.md)."""
+    K_L = gains[gain_slices(Q.model)["kl"]]
+    u = Q.J_solver.rotated(Q.qdot.T)[0][Q.J_solver.m:]  # Q_2^T qdot
+    tail = tail if tail is not None else [ca.SX(0)] * len(u)
+    return [t - K_L * ui for t, ui in zip(tail, u)]
+
+
 def _qddot_r(Q, mode, syms):
     """Commanded joint acceleration of one mode, as an :class:`_Affine` of ``Vdot_b``."""
     model, k, gains = Q.model, Q.model.k, syms["gains"]
+    g = gain_slices(model)
     rhs0, E = Q.task_rhs(ca.SX.zeros(k)), Q.task_rhs_vdot_b()
     if mode == "mc":
-        k_mom = model.control.momentum_rows(k)
-        F_r = gains[12 + k:12 + k + k_mom] * (syms["mom_hold"] - Q.L_mom)
+        F_r = gains[g["kmc"]] * (syms["mom_hold"] - Q.L_mom)
         keep = model.mc_task_rows
         A_mc = ca.vertcat(Q.J_e[keep, :], Q.H_mom)
         return _Affine(MinNormSolver(A_mc), ca.vertcat(rhs0[keep], F_r - Q.Hmomdot_qdot),
-                       None if E is None else ca.vertcat(E[keep, :], ca.SX.zeros(k_mom, k)))
+                       None if E is None else ca.vertcat(E[keep, :], ca.SX.zeros(Q.H_mom.size1(), k)))
     if mode == "vs":
-        w = gains[12:12 + k] * Q.v_b - Q.Hbmdot_qdot
+        w = gains[g["kvs"]] * Q.v_b - Q.Hbmdot_qdot
         if model.control.zeta == "eq37":
             w = w + ca.mtimes(Q.H_bm, Q.J_solver.solve(Q.Jedot_qdot))
         tail, extra = _nullspace_term(Q, w)
-        return _Affine(Q.J_solver, rhs0, E, tail, extra)
+        return _Affine(Q.J_solver, rhs0, E, _self_motion_damping(Q, gains, tail), extra)
     return _Affine(Q.J_solver, rhs0, E)
 
 
@@ -284,7 +286,7 @@ def derive_control(model, pin_functions):
             for torque in ("crba", "rnea"):
                 tau = _torque(Q, pin_functions, qddot_r, vdot_b, torque)
                 outputs = {"tau": tau, "qddot_r": qddot_r, "vdot_b": vdot_b, "detA": Q.detA,
-                           "momentum": Q.L_mom}
+                           "margin": Q.margin, "momentum": Q.L_mom}
                 law = sx_function(f"{model.name}_ctrl_{mode}", [syms[n] for n in names_in],
                                   [outputs[n] for n in names_out], names_in, names_out)
                 key = f"ctrl_{mode}"

@@ -11,8 +11,9 @@ import numpy as np  # noqa: E402
 from .compiled import load_compiled  # noqa: E402
 from .model import load_model  # noqa: E402
 
-_STYLES = ({"color": "tab:red", "ls": "-"}, {"color": "tab:blue", "ls": "--"})
-_SHADES = ("tab:red", "tab:blue")
+_STYLES = ({"color": "tab:red", "ls": "-"}, {"color": "tab:blue", "ls": "--"},
+           {"color": "tab:green", "ls": ":"})
+_SHADES = ("tab:red", "tab:blue", "tab:green")
 
 
 def _label(run):
@@ -59,7 +60,7 @@ def _finish(fig, axes, title):
 
 
 def planar_comparison(runs, title):
-    """Figs. 5-8: two planar runs overlaid, neighbourhoods shaded (red: first run, blue: second).
+    """Figs. 5-8: planar runs overlaid, neighbourhoods shaded (red: first run, blue: second, green: third).
 
     Panels: manipulator momentum and base displacement; det A and beta = 1/det A; tip y error and
     tip x velocity; joint rates and torques.
@@ -83,7 +84,7 @@ def planar_comparison(runs, title):
 
 
 def jemrms_comparison(runs, d_max, title):
-    """Fig. 11: Sim. A and Sim. B overlaid: macro deflections, det A, tip, mini momentum."""
+    """Fig. 11: JEMRMS runs overlaid (up to three): macro deflections, det A, tip, mini momentum."""
     model = load_model("jemrms_sfa")
     rest = model.q_rest
     fig, axes = plt.subplots(3, 2, figsize=(11, 9), sharex=True)

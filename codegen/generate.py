@@ -20,7 +20,8 @@ import pinocchio as pin
 from . import __version__
 from .bridge import pinocchio_functions
 from .control import __doc__ as CONTROL_CONVENTIONS
-from .control import derive_control, input_layout, output_layout
+from .contract import c_macros, input_layout, output_layout
+from .control import derive_control
 from .model import load_model
 from .paths import BRIDGE_SOURCE, REPO_ROOT, generated_dir, library_path, relative
 from .symbolic import __doc__ as CONVENTIONS
@@ -28,6 +29,7 @@ from .symbolic import derive
 
 #: The sources whose content decides what is generated (part of the input hash).
 GENERATOR_SOURCES = ("codegen/generate.py", "codegen/symbolic.py", "codegen/control.py",
+                     "codegen/contract.py",
                      "codegen/linalg.py", "codegen/equivalence.py", "codegen/model.py",
                      "codegen/bridge.py", relative(BRIDGE_SOURCE))
 _CODEGEN_OPTIONS = {"with_header": True}
@@ -206,13 +208,14 @@ def _runtime_aliases(model):
         f"#define FBM_NV {up}_NV", f"#define FBM_NB {up}_NB", f"#define FBM_NA {up}_NA",
         f"#define FBM_NT {up}_NT",
         f"#define FBM_NMOM {k_mom} /* momentum rows held by ctrl_mc */",
-        f"#define FBM_NGAIN {12 + model.k + k_mom} /* K_p (6), K_d (6), K_vs (k), K_mc (k_mom) */",
         f"#define FBM_SZ_ARG {up}_SZ_ARG", f"#define FBM_SZ_RES {up}_SZ_RES",
         f"#define FBM_SZ_IW {up}_SZ_IW", f"#define FBM_SZ_W {up}_SZ_W",
         f"#define FBM_Q_REST {_c_array(model.q_rest)} /* spring rest / initial posture (SI) */",
         f"#define FBM_TORQUE_LIMIT {_c_array(model.torque_limit)} /* N m or N */",
         f"#define FBM_PATH_DIRECTION {_c_array(model.path_direction)} /* unit, world frame */",
         f"#define FBM_PATH_LENGTH {model.path_length!r} /* m */",
+        "/* The laws' interface (codegen/contract.py): offsets into their inputs, mode numbers. */",
+        *c_macros(model),
     ]
 
 

@@ -265,3 +265,28 @@ def cofactor_null_vector(J):
         minor = ca.horzcat(*[J[:, c] for c in range(n) if c != j])
         entries.append((-1) ** (m + j) * signed_det(minor))
     return ca.vertcat(*entries)
+
+
+def frobenius_margin(H, B):
+    """``k / (|H|_F |B^+|_F)`` for ``B`` (k x p, k <= p): how far ``B`` is from losing rank,
+    relative to the size of ``H``; dimensionless when ``B`` and ``H`` share their units.
+
+    For ``B = H P`` with ``P`` an orthogonal projector it lies in ``[0, 1]`` (``|B|_F <= |H|_F``
+    and ``|B|_F |B^+|_F >= k``), is 1 only when ``P`` leaves ``H`` whole and the ``k`` singular
+    values of ``B`` are equal, and goes to 0 with the smallest singular value of ``B``
+    (``sigma_min / sqrt(k) <= 1 / |B^+|_F <= sigma_min``).  Computed as
+    ``k sqrt(det S / tr adj S) / |H|_F`` with ``S = B B^T`` (``|B^+|_F^2 = tr S^-1``): no
+    inverse, finite everywhere, exactly 0 where ``B`` loses rank.
+    """
+    k = B.size1()
+    if B.size2() < k:
+        raise ValueError(f"frobenius_margin needs k <= p, got a {k} x {B.size2()} matrix")
+    S = ca.mtimes(B, B.T)
+    if k == 1:
+        trace_adj = ca.SX(1)
+    else:
+        trace_adj = _sum(signed_det(S[[r for r in range(k) if r != i], [c for c in range(k) if c != i]])
+                         for i in range(k))
+    det_s = signed_det(S)
+    norm_h = ca.sqrt(_sum(H[i, j] * H[i, j] for i in range(H.size1()) for j in range(H.size2())))
+    return k * ca.sqrt(ca.fmax(det_s, 0) / trace_adj) / norm_h

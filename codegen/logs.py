@@ -10,10 +10,6 @@ import numpy as np
 
 from .paths import OUT_DIR
 
-#: The log's ``mode`` column: an index into this (``ctl_mode_t`` of runtime_c/ctl.h).
-LOG_MODES = ("vs", "vs_off", "mc")
-
-
 @dataclass(frozen=True)
 class Run:
     """One scenario's log: the columns of the CSV as arrays, and the JSON metrics."""

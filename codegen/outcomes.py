@@ -9,16 +9,22 @@ The measures (also in docs/outcomes.md):
   joint acceleration actually applied, rad/s^2) and of the torques (N m per step); a run is
   smoother when both are smaller;
 * momentum hold: the largest ``|p(t) - p_held|`` over the MC window divided by ``|p_held|``,
-  with ``p_held`` the momentum logged at the entry step (the sample held, eq. 24).
+  with ``p_held`` the momentum logged at the entry step (the sample held, eq. 24);
+* momentum decay: ``|p|`` at the end of the run over its peak along the run.
+
+Each outcome is measured on the scenario that reproduces it and, where the paper's run has more
+than one version here (Sim. B: the printed equations, the self-motion damping, the automatic
+switching), on the other versions too, side by side (:data:`CHECKS`).
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
 
-from .logs import LOG_MODES
+from .contract import MODES
 from .model import load_model
 
 
@@ -31,6 +37,8 @@ class Outcome:
     paper: str
     measured: str
     passed: bool
+    #: the same check on the other versions of the run: ``(label, scenario, measured, passed)``
+    variants: tuple = ()
 
 
 def peak_deflection(run, model, window=None):
@@ -62,12 +70,19 @@ def det_sign_changes(run):
 def momentum_hold(run):
     """Largest relative drift of the held momentum over the MC steps of a run."""
     mode = run["mode"]
-    inside = np.flatnonzero(mode == LOG_MODES.index("mc"))
-    if len(inside) == 0:
-        return float("inf")
+    inside = np.flatnonzero(mode == MODES.index("mc"))
+    if len(inside) == 0 or inside[0] == 0:
+        return float("inf")  # no MC, or MC from the first row: no sample was held before it
     p = run.stack("momentum")
     held = p[inside[0] - 1]
     return float(np.linalg.norm(p[inside] - held, axis=1).max() / np.linalg.norm(held))
+
+
+def momentum_decay(run):
+    """``|p|`` at the last logged step over its peak along the run (``nan`` if it is never
+    nonzero)."""
+    norm = np.linalg.norm(run.stack("momentum"), axis=1)
+    return float(norm[-1] / norm.max()) if norm.max() > 0 else float("nan")
 
 
 def _completed(run):
@@ -128,6 +143,7 @@ def jemrms_sim_b(run):
     drift = momentum_hold(run)
     late = peak_deflection(run, model, (35.0, 40.0))
     middle = peak_deflection(run, model, (15.0, 20.0))
+    decay = momentum_decay(run)
     final = run.metrics["final_tip_error"]
     return [
         Outcome("sim_b_completes", (run.ref,), "Sim. B (MC from 8 s to 15 s) is stable to the end (40 s)",
@@ -139,26 +155,56 @@ def jemrms_sim_b(run):
         Outcome("sim_b_tip", (run.ref,), "the tip reaches the goal: final position error below 1 mm",
                 f"{final * 1e3:.3g} mm at {run.metrics['final_time']:.3f} s", _completed(run) and final < 1e-3),
         Outcome("sim_b_decay", (run.ref,),
-                "VS after 15 s drives the deflection towards zero: peak macro deflection over the last "
-                "5 s smaller than over 15-20 s",
-                (f"{np.degrees(late):.3g} deg (35-40 s) vs {np.degrees(middle):.3g} deg (15-20 s)"
-                 if np.isfinite(late) else f"no 35-40 s: the run ended at {run.metrics['final_time']:.3f} s"),
-                bool(late < middle)),
+                "VS after 15 s drives the deflection and the mini part's momentum towards zero: peak macro "
+                "deflection over the last 5 s smaller than over 15-20 s, momentum at 40 s under 1 % of its peak",
+                (f"{np.degrees(late):.3g} deg (35-40 s) vs {np.degrees(middle):.3g} deg (15-20 s); momentum at "
+                 f"the end {100 * decay:.3g} % of its peak" if np.isfinite(late)
+                 else f"no 35-40 s: the run ended at {run.metrics['final_time']:.3f} s"),
+                bool(late < middle) and _completed(run) and decay < 0.01),
     ]
 
 
-#: The paper's comparisons: the scenarios each needs and the function that checks them.
+def sim_b_reason(printed, extended, auto):
+    """One paragraph: why the printed equations fail Sim. B and the extended law passes."""
+    pm, em, am = printed.metrics, extended.metrics, auto.metrics
+    return (f"The printed equations hold the momentum through MC, but {pm['status']} at "
+            f"{pm['final_time']:.2f} s, {pm['final_time'] - pm['t_out']:.2f} s after VS resumes at "
+            f"{pm['t_out']:.1f} s: with A square the printed VS law has no row that acts on a self-motion "
+            "of the arm (joint rates that move neither the tip nor, at that instant, the macro joints), and "
+            "MC leaves one behind; under VS it feeds its own coupling momentum and grows until a joint rate "
+            "passes the breakdown bound. The extended law adds the self-motion damping -K_L P_Je qdot to VS "
+            "from the neighbourhood exit on (the null-space damping of acceleration-level redundancy "
+            f"resolution, docs/design.md): the same run {em['status']} at {em['final_time']:.0f} s. "
+            f"Switched on the reaction margin instead of by hand, it enters MC at {am['t_in']:.2f} s and "
+            f"leaves it at {am['t_out']:.2f} s, and {am['status']} at {am['final_time']:.0f} s.")
+
+
+
+#: The paper's comparisons: the scenarios each needs, the function that checks them, and the
+#: other versions of the same run measured beside it (label, scenarios).
 CHECKS = (
-    (("planar3/slow_vs", "planar3/slow_vs_off"), planar_slow),
-    (("planar3/fast_vs_off", "planar3/fast_mc"), planar_fast),
-    (("jemrms_sfa/sim_a",), jemrms_sim_a),
-    (("jemrms_sfa/sim_b",), jemrms_sim_b),
+    (("planar3/slow_vs", "planar3/slow_vs_off"), planar_slow, ()),
+    (("planar3/fast_vs_off", "planar3/fast_mc"), planar_fast, ()),
+    (("jemrms_sfa/sim_a",), jemrms_sim_a, ()),
+    (("jemrms_sfa/sim_b",), jemrms_sim_b,
+     (("the printed equations", ("jemrms_sfa/sim_b_printed",)),
+      ("automatic switching on the reaction margin (ours)", ("jemrms_sfa/sim_b_auto",)))),
 )
+
+#: Every scenario the outcomes read.
+SCENARIOS = tuple(dict.fromkeys(r for refs, _, variants in CHECKS
+                                for r in refs + tuple(v for _, vr in variants for v in vr)))
 
 
 def evaluate(runs):
-    """Every outcome, from a dict of :class:`codegen.logs.Run` keyed by scenario."""
+    """Every outcome, from a dict of :class:`codegen.logs.Run` keyed by scenario; each carries the
+    same check on the other versions of its run (:attr:`Outcome.variants`)."""
     out = []
-    for refs, check in CHECKS:
-        out += check(*(runs[r] for r in refs))
+    for refs, check, variants in CHECKS:
+        main = check(*(runs[r] for r in refs))
+        beside = [(label, check(*(runs[r] for r in vrefs))) for label, vrefs in variants]
+        for i, outcome in enumerate(main):
+            extra = tuple((label, other[i].scenarios[0], other[i].measured, other[i].passed)
+                          for label, other in beside)
+            out.append(dataclasses.replace(outcome, variants=extra))
     return out

@@ -13,7 +13,8 @@ from __future__ import annotations
 import numpy as np
 
 from .compiled import load_compiled
-from .logs import LOG_MODES, OUT_DIR, load_run
+from .contract import MODES
+from .logs import OUT_DIR, load_run
 from .model import load_model
 
 _STEPS = 4000
@@ -85,7 +86,7 @@ _MODE_LABELS = {"vs": "VS", "vs_off": "VS off", "mc": "MC"}
 
 
 def scan_run(ref, every=1.0, out_dir=OUT_DIR):
-    """The three singularity measures along the logged run of scenario ``<model>/<name>``.
+    """The singularity measures and the self-motion along the logged run of ``<model>/<name>``.
 
     Parameters
     ----------
@@ -97,28 +98,37 @@ def scan_run(ref, every=1.0, out_dir=OUT_DIR):
     Returns
     -------
     list of dict
-        ``t``, ``mode`` (name), ``detA``, ``hadamard``, ``authority``, ``mc_authority`` (see
-        codegen/symbolic.py).
+        ``t``, ``mode`` (name), ``detA``, ``hadamard``, ``authority``, ``mc_authority``,
+        ``margin``, ``mc_margin`` (see codegen/symbolic.py), ``self_speed`` (``|P_Je qdot|``, the
+        joint rate that moves neither the tip nor, at that instant, anything ``J_e`` sees) and
+        ``self_share`` (its share of ``|qdot|``).
     """
     if not every > 0.0:
         raise ValueError(f"every must be a positive number of seconds, got {every}")
     run = load_run(ref, out_dir)
-    f = load_compiled(ref.split("/")[0])
-    t, q, mode = run["t"], run.stack("q"), run["mode"]
+    model = load_model(ref.split("/")[0])
+    f = load_compiled(model.name)
+    t, q, v, mode = run["t"], run.stack("q"), run.stack("v"), run["mode"]
     picks = sorted(set(np.searchsorted(t, np.arange(0.0, t[-1], every) - 1e-9)) | {len(t) - 1})
     rows = []
     for i in picks:
-        d, h, a, a_mc = (float(np.asarray(x).ravel()[0]) for x in f["measures"](q[i]))
-        label = _MODE_LABELS[LOG_MODES[int(mode[i])]]
-        rows.append({"t": float(t[i]), "mode": label, "detA": d, "hadamard": h, "authority": a,
-                     "mc_authority": a_mc})
+        d, h, a, a_mc, margin, mc_margin = (float(np.asarray(x).ravel()[0]) for x in f["measures"](q[i]))
+        J = np.array(f["Je"](q[i]))
+        qdot = v[i, model.k:]
+        self_speed = float(np.linalg.norm(qdot - np.linalg.pinv(J) @ (J @ qdot)))
+        speed = float(np.linalg.norm(qdot))
+        rows.append({"t": float(t[i]), "mode": _MODE_LABELS[MODES[int(mode[i])]], "detA": d, "hadamard": h,
+                     "authority": a, "mc_authority": a_mc, "margin": margin, "mc_margin": mc_margin,
+                     "self_speed": self_speed, "self_share": self_speed / speed if speed > 0 else 0.0})
     return rows
 
 
 def format_run_table(rows):
     """A Markdown table of :func:`scan_run`'s rows."""
-    lines = ["| t (s) | mode | det A | hadamard | authority | MC authority |", "|---|---|---|---|---|---|"]
+    lines = ["| t (s) | mode | det A | hadamard | authority | MC authority | margin | MC margin | "
+             "self-motion (rad/s) | share |", "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         lines.append(f"| {r['t']:.3f} | {r['mode']} | {r['detA']:+.3e} | {r['hadamard']:+.2e} | "
-                     f"{r['authority']:.3g} | {r['mc_authority']:.3g} |")
+                     f"{r['authority']:.3g} | {r['mc_authority']:.3g} | {r['margin']:.3g} | "
+                     f"{r['mc_margin']:.3g} | {r['self_speed']:.3g} | {r['self_share']:.2f} |")
     return "\n".join(lines)

@@ -13,6 +13,8 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from .contract import REF, gain_slices
+
 
 def _skew(w):
     return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
@@ -120,13 +122,14 @@ class ReferenceController:
         ref : ndarray (24,)
             ``p_d``, ``R_d`` (column-major), ``V_d``, ``Vdot_d``, world frame.
         mom_hold : ndarray (k_mom,)
-        gains : ndarray (12 + k + k_mom,)
+        gains : ndarray
+            :func:`codegen.contract.gain_layout`: ``K_p``, ``K_d``, ``K_vs``, ``K_mc``, ``K_L``.
         vdot_b_meas : ndarray (k,)
 
         Returns
         -------
         dict
-            ``tau``, ``qddot_r``, ``vdot_b``, ``detA``, ``momentum``.
+            ``tau``, ``qddot_r``, ``vdot_b``, ``detA``, ``margin``, ``momentum``.
         """
         model, k = self.model, self.model.k
         q, v = np.asarray(q, float), np.asarray(v, float)
@@ -142,6 +145,8 @@ class ReferenceController:
         Hbmdot_qdot = self._Mdot(q, v)[:k, k:] @ v[k:]
         A = np.vstack([J_e, H_bm])
         detA = np.linalg.det(A) if A.shape[0] == A.shape[1] else np.linalg.det(A @ A.T)
+        P = np.eye(model.n) - np.linalg.pinv(J_e) @ J_e
+        margin = k / (np.linalg.norm(H_bm) * np.linalg.norm(np.linalg.pinv(H_bm @ P, rcond=1e-15)))
         L_mom = self.momentum_map(q) @ v[k:]
 
         if model.control.base_acceleration == "neglect":
@@ -167,29 +172,31 @@ class ReferenceController:
             vdot_b = np.zeros(k)
         qddot_r = qddot_of(vdot_b)
         tau = H_m @ qddot_r + b[k:] + model.arm_damping * v[k:] + H_bm.T @ vdot_b
-        return {"tau": tau, "qddot_r": qddot_r, "vdot_b": vdot_b, "detA": detA, "momentum": L_mom}
+        return {"tau": tau, "qddot_r": qddot_r, "vdot_b": vdot_b, "detA": detA, "margin": margin,
+                "momentum": L_mom}
 
     def _resolved_acceleration(self, ref, gains, p, R, V_e):
         ref = np.asarray(ref, float)
-        p_d, R_d = ref[0:3], ref[3:12].reshape(3, 3, order="F")
-        V_d, A_d = ref[12:18], ref[18:24]
+        p_d, R_d = ref[REF["p_d"]], ref[REF["R_d"]].reshape(3, 3, order="F")
+        V_d, A_d = ref[REF["V_d"]], ref[REF["Vdot_d"]]
         error = np.concatenate([p_d - p, orientation_error(R_d, R)])
-        return A_d + gains[6:12] * (V_d - V_e) + gains[0:6] * error
+        g = gain_slices(self.model)
+        return A_d + gains[g["kd"]] * (V_d - V_e) + gains[g["kp"]] * error
 
     def _qddot(self, mode, rhs, c):
         model, k = self.model, self.model.k
+        g = gain_slices(model)
         J_pinv = np.linalg.pinv(c["J_e"])
         if mode == "mc":
-            k_mom = model.control.momentum_rows(k)
             keep = model.mc_task_rows
             H_mom = self.momentum_map(c["q"])
-            F_r = c["gains"][12 + k:12 + k + k_mom] * (c["mom_hold"] - c["L_mom"])
+            F_r = c["gains"][g["kmc"]] * (c["mom_hold"] - c["L_mom"])
             A_mc = np.vstack([c["J_e"][keep], H_mom])
             return np.linalg.pinv(A_mc) @ np.concatenate(
                 [rhs[keep], F_r - self.momentum_map_dot_qdot(c["q"], c["v"])])
         qddot = J_pinv @ rhs
         if mode == "vs":
-            w = c["gains"][12:12 + k] * c["v"][:k] - c["Hbmdot_qdot"]
+            w = c["gains"][g["kvs"]] * c["v"][:k] - c["Hbmdot_qdot"]
             if model.control.zeta == "eq37":
                 w = w + c["H_bm"] @ J_pinv @ self._Je_dot_qdot(c["q"], c["v"], c["R_b"])
             P = np.eye(model.n) - J_pinv @ c["J_e"]
@@ -197,6 +204,7 @@ class ReferenceController:
                 qddot = qddot + self._cofactor_null_vector(c["J_e"]) * (w / c["detA"])
             else:
                 qddot = qddot + P @ np.linalg.pinv(c["H_bm"] @ P) @ w
+            qddot = qddot - c["gains"][g["kl"]] * (P @ c["v"][k:])  # self-motion damping (ours)
         return qddot
 
     @staticmethod

@@ -7,10 +7,10 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .logs import LOG_MODES
+from .contract import MODES as MODE_NAMES
 from .reference import ReferenceController
 
-MODES = {name: i for i, name in enumerate(LOG_MODES)}
+MODES = {name: i for i, name in enumerate(MODE_NAMES)}
 
 
 def rk4_step(fd, q, v, tau, dt):
@@ -62,7 +62,7 @@ class ReferenceLoop:
         self.pm = self.model.pin_model
         self.data = self.pm.createData()
         k = self.model.k
-        self.gains = scenario.gains
+        self.gains = scenario.law_gains(exited=False)
         self.q = self.model.q_rest.copy()
         self.q[:k] += self.p["initial_deflection"]
         self.v = np.zeros(self.model.nv)
@@ -98,25 +98,34 @@ class ReferenceLoop:
         det = abs(out["detA"])
         if not self.entered:
             enter = {"never": False, "base_accel": bool(np.any(np.abs(out["vdot_b"]) >= p["a_max"])),
-                     "det_below": det <= p["d_max"], "time": t >= p["t_in"]}[p["enter"]]
+                     "det_below": det <= p["d_max"], "time": t >= p["t_in"],
+                     "margin_below": out["margin"] <= p["margin_in"]}[p["enter"]]
             if enter:
                 self.entered = self.inside = True
                 self.t_in = t if self.entries == 0 else self.t_in
                 self.entries += 1
                 self.mode = MODES[p["inside_mode"]]
-                self.armed = det <= p["d_max"]
+                self.armed = self._arms_exit(out)
                 self.mom_hold = np.array(out["momentum"], float)
         elif self.inside:
-            self.armed = self.armed or det <= p["d_max"]
+            self.armed = self.armed or self._arms_exit(out)
             leave = {"never": False, "det_above": self.armed and det >= p["d_max"],
-                     "time": t >= p["t_out"]}[p["exit"]]
+                     "time": t >= p["t_out"],
+                     "margin_above": self.armed and out["margin"] >= p["margin_out"]}[p["exit"]]
             if leave:
                 self.inside, self.t_out = False, t
                 if p["replan"]:
                     self._replan(t)
                 self.mode = MODES["vs"]
+                self.gains = self.sc.law_gains(exited=True)
                 self.entered = self.entries >= p["max_entries"]
         self.s_prev = self.s
+
+    def _arms_exit(self, out):
+        p = self.p
+        if p["exit"] == "margin_above":
+            return out["margin"] <= p["margin_in"]
+        return abs(out["detA"]) <= p["d_max"]
 
     def _replan(self, t):
         p = self.p
@@ -146,7 +155,7 @@ class ReferenceLoop:
             t = step * dt
             ref = self._reference(t)
             mode = self.mode
-            out = self.ctrl.evaluate(LOG_MODES[mode], self.q, self.v, ref, self.mom_hold,
+            out = self.ctrl.evaluate(MODE_NAMES[mode], self.q, self.v, ref, self.mom_hold,
                                      self.gains, self.vdot[:k])
             tau = np.clip(out["tau"], -limit, limit)
             for key, value in (("t", t), ("mode", mode), ("q", self.q), ("v", self.v), ("tau", tau),

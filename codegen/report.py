@@ -21,8 +21,10 @@ COMPARISONS = (
      ("planar3/fast_vs_off", "planar3/fast_mc"), "planar", "fig_planar_fast"),
     ("JEMRMS/SFA: Sim. A (VS stopped near the singularity) vs Sim. B (MC from 8 s to 15 s), Fig. 11",
      ("jemrms_sfa/sim_a", "jemrms_sfa/sim_b"), "jemrms", "fig_jemrms"),
+    ("JEMRMS/SFA Sim. B: the printed equations, the self-motion damping (ours) and automatic switching (ours)",
+     ("jemrms_sfa/sim_b_printed", "jemrms_sfa/sim_b", "jemrms_sfa/sim_b_auto"), "jemrms", "fig_jemrms_sim_b"),
 )
-SCENARIOS = tuple(ref for _, refs, _, _ in COMPARISONS for ref in refs)
+SCENARIOS = tuple(dict.fromkeys([ref for _, refs, _, _ in COMPARISONS for ref in refs] + list(outcomes.SCENARIOS)))
 SNAPSHOT_TIMES = (0.0, 2.0, 4.0, 6.0, 8.0)
 
 _CSS = """body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}
@@ -68,10 +70,26 @@ def _table(head, rows):
     return "\n".join(out + ["</table>"])
 
 
+def _verdict(passed):
+    return '<span class="pass">pass</span>' if passed else '<span class="fail">fail</span>'
+
+
 def _outcome_rows(items):
-    return [(html.escape(o.paper), html.escape(o.measured),
-             '<span class="pass">pass</span>' if o.passed else '<span class="fail">fail</span>')
-            for o in items]
+    return [(html.escape(o.paper), html.escape(o.measured), _verdict(o.passed)) for o in items]
+
+
+def _side_by_side(items):
+    """The outcomes measured on more than one version of a run, one column per version."""
+    items = [o for o in items if o.variants]
+    if not items:
+        return ""
+    labels = [label for label, _, _, _ in items[0].variants]
+    head = ("paper", f"{items[0].scenarios[0]} (reproduces the paper)",
+            *(f"{scenario} ({label})" for label, scenario, _, _ in items[0].variants))
+    rows = [(html.escape(o.paper), f"{html.escape(o.measured)} {_verdict(o.passed)}",
+             *(f"{html.escape(m)} {_verdict(p)}" for _, _, m, p in o.variants)) for o in items]
+    assert all([label for label, _, _, _ in o.variants] == labels for o in items)
+    return _table(head, rows)
 
 
 def write_report(out_dir=OUT_DIR, analysis=None):
@@ -102,9 +120,15 @@ def write_report(out_dir=OUT_DIR, analysis=None):
              f"{pin.__version__}. Outcomes reproduced: <b>{passed} of {len(results)}</b>.</p>",
              "<h2>The paper's outcomes against ours</h2>",
              _table(("paper", "measured here", "result"), _outcome_rows(results)),
+             "<h2>Sim. B: the printed equations beside the extended law</h2>",
+             _side_by_side(results),
+             f"<p>{html.escape(outcomes.sim_b_reason(runs['jemrms_sfa/sim_b_printed'], runs['jemrms_sfa/sim_b'], runs['jemrms_sfa/sim_b_auto']))}</p>",
+             "<p>The planar outcomes are reproduced by the printed equations themselves; the planar "
+             "scenarios keep them (models/planar3/README.md gives the measured effect of the damping "
+             "there).</p>",
              "<p>How each quantity is measured: <code>codegen/outcomes.py</code> (module docstring) and "
              "<code>docs/outcomes.md</code>. Shaded: the neighbourhood of the dynamic singularity (red: first "
-             "run of a figure, blue: second).</p>"]
+             "run of a figure, blue: second, green: third).</p>"]
     for title, refs, _, name in COMPARISONS:
         mine = [o for o in results if set(o.scenarios) <= set(refs)]
         parts += [f"<h2>{html.escape(title)}</h2>", f"<img src='figures/{name}.png' alt='{name}'>",

@@ -10,20 +10,21 @@ from pathlib import Path
 
 import numpy as np
 
+from .contract import MODES, SELF_MOTION_DAMPING, pack_gains
 from .errors import ModelFileError, ParameterError
 from .model import TWIST_COMPONENTS, load_model
 from .paths import model_dir
 
-INSIDE_MODES = ("vs", "vs_off", "mc")
-ENTER_TRIGGERS = ("never", "base_accel", "det_below", "time")
-EXIT_TRIGGERS = ("never", "det_above", "time")
+ENTER_TRIGGERS = ("never", "base_accel", "det_below", "time", "margin_below")
+EXIT_TRIGGERS = ("never", "det_above", "time", "margin_above")
 
 _SCHEMA = {
     "": {"description", "motion", "gains", "neighbourhood", "limits", "initial"},
     "motion": {"duration", "rest", "dt"},
-    "gains": {"kp", "kd", "kvs", "kmc"},
+    "gains": {"kp", "kd", "kvs", "kmc", "kl"},
     "neighbourhood": {"inside", "enter", "exit", "a_max", "d_max", "t_in", "t_out",
-                      "reparameterize", "replan", "max_entries"},
+                      "reparameterize", "replan", "max_entries", "self_motion_damping",
+                      "margin_in", "margin_out"},
     "limits": {"max_deflection", "max_rate", "max_hold_steps", "plant_max_deflection",
                "plant_max_rate"},
     "initial": {"deflection"},
@@ -49,12 +50,16 @@ class Scenario:
         """``<model>/<name>``."""
         return f"{self.model.name}/{self.name}"
 
-    @property
-    def gains(self):
-        """The control laws' ``gains`` input (codegen/control.py): ``K_p``, ``K_d`` over the six
-        twist components, ``K_vs``, ``K_mc``."""
+    def law_gains(self, exited=False):
+        """The control laws' ``gains`` input as the runtime packs it
+        (:func:`codegen.contract.gain_layout`): ``K_p``, ``K_d`` over the six twist components,
+        ``K_vs``, ``K_mc``, and ``K_L``, which is ``kl`` where the self-motion damping acts
+        (``always``, or ``after_exit`` once the neighbourhood has been left: ``exited``) and 0
+        elsewhere."""
         p = self.params
-        return np.concatenate([p["kp"], p["kd"], p["kvs"], p["kmc"]])
+        on = p["self_motion_damping"] == "always" or (p["self_motion_damping"] == "after_exit" and exited)
+        return pack_gains(self.model, kp=p["kp"], kd=p["kd"], kvs=p["kvs"], kmc=p["kmc"],
+                          kl=p["kl"] if on else 0.0)
 
 
 def scenario_path(ref):
@@ -175,7 +180,7 @@ def load_scenario(ref):
         "kd": _task_gains(model, _nonneg(_list(ga, "gains", "kd", model.m), "kd")),
         "kvs": _nonneg(_list(ga, "gains", "kvs", k), "kvs"),
         "kmc": _nonneg(_list(ga, "gains", "kmc", k_mom), "kmc"),
-        "inside_mode": _choice(nb, "neighbourhood", "inside", INSIDE_MODES),
+        "inside_mode": _choice(nb, "neighbourhood", "inside", MODES),
         "enter": _choice(nb, "neighbourhood", "enter", ENTER_TRIGGERS),
         "exit": _choice(nb, "neighbourhood", "exit", EXIT_TRIGGERS),
         "a_max": _number(nb, "neighbourhood", "a_max", 0.0, strict_low=True),
@@ -191,6 +196,10 @@ def load_scenario(ref):
         "plant_max_rate": _number(li, "limits", "plant_max_rate", 0.0, strict_low=True),
         "initial_deflection": _list(doc["initial"], "initial", "deflection", k),
         "max_entries": _integer(nb, "neighbourhood", "max_entries", 1, 1_000_000),
+        "kl": _number(ga, "gains", "kl", 0.0),
+        "self_motion_damping": _choice(nb, "neighbourhood", "self_motion_damping", SELF_MOTION_DAMPING),
+        "margin_in": _number(nb, "neighbourhood", "margin_in", 0.0, 1.0, strict_low=True),
+        "margin_out": _number(nb, "neighbourhood", "margin_out", 0.0, 1.0, strict_low=True),
     }
     _check_consistency(model, params)
     description = doc["description"]
@@ -208,6 +217,9 @@ def _nonneg(values, key):
 def _check_consistency(model, p):
     if p["t_out"] <= p["t_in"]:
         raise ParameterError(f"[neighbourhood] needs t_in < t_out, got {p['t_in']} and {p['t_out']}")
+    if p["margin_out"] < p["margin_in"]:
+        raise ParameterError(f"[neighbourhood] needs margin_in <= margin_out, got {p['margin_in']} "
+                             f"and {p['margin_out']}")
     if p["reparameterize"] and p["inside_mode"] != "mc":
         raise ParameterError("[neighbourhood].reparameterize needs inside = 'mc'")
     if p["reparameterize"]:

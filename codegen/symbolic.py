@@ -20,7 +20,11 @@ Conventions (they are also written into every manifest):
   ``mc_authority``, the same for the MC law's matrix ``A_mc = [J_e (kept rows); H_mom]``:
   ``det(H_mom P H_mom^T)^(1/2 k_mom)`` with ``P`` the null-space projector of the kept tip rows.
   It goes to zero where MC loses the momentum it holds (a rank loss of ``A_mc``, the MC law's own
-  singularity), which ``det A`` does not see.
+  singularity), which ``det A`` does not see.  ``margin`` is the reaction margin the laws output
+  and the supervisor can switch on, ``k / (|H_bm|_F |(H_bm P_Je)^+|_F)`` in [0, 1]
+  (:func:`codegen.linalg.frobenius_margin`): dimensionless, unchanged by the units of the tip
+  rows and of ``H_bm`` (``P_Je`` depends on the row space of ``J_e`` only); ``mc_margin`` the
+  same for ``H_mom`` and the kept tip rows.
 * ``H_mom`` (:func:`momentum_matrix`) maps ``qdot`` to the momentum MC holds: ``H_bm`` itself, or
   the rows of the manipulator subtree's linear momentum in the ``je_frame`` (eq. 38).
 * ``L_bm = H_bm qdot`` is the manipulator momentum conjugate to the flexible coordinates (eq. 4);
@@ -37,7 +41,7 @@ import casadi as ca
 import numpy as np
 
 from .equivalence import sx_function
-from .linalg import gram_det, gram_det_of_rows, signed_det
+from .linalg import MinNormSolver, frobenius_margin, gram_det, gram_det_of_rows, signed_det
 
 
 @dataclass(frozen=True)
@@ -109,7 +113,10 @@ def derive(model, pin_functions):
         row_norms = row_norms * ca.norm_2(A[i, :])
     gram_A = detA * detA if A.size1() == A.size2() else detA
     authority = (gram_A / gram_det_of_rows(J_e)) ** (1.0 / (2 * model.k))
-    mc_authority = _mc_authority(model, J_e, momentum_matrix(model, pin_functions, q, H_bm, base_R))
+    H_mom = momentum_matrix(model, pin_functions, q, H_bm, base_R)
+    mc_authority = _mc_authority(model, J_e, H_mom)
+    margin = frobenius_margin(H_bm, MinNormSolver(J_e).complement(H_bm))
+    mc_margin = frobenius_margin(H_mom, MinNormSolver(J_e[model.mc_task_rows, :]).complement(H_mom))
 
     q_b, v_b = q[:k], v[:k]
     spring = -np.diag(model.base_stiffness) @ (q_b - model.q_rest[:k]) - np.diag(model.base_damping) @ v_b
@@ -131,8 +138,8 @@ def derive(model, pin_functions):
         Term("detA", (("q_all", q),), (("detA", detA),), "dynamic-singularity measure"),
         Term("measures", (("q_all", q),),
              (("detA", detA), ("hadamard", detA / row_norms), ("authority", authority),
-              ("mc_authority", mc_authority)),
-             "det A, two scale-aware singularity measures and the MC law's momentum authority"),
+              ("mc_authority", mc_authority), ("margin", margin), ("mc_margin", mc_margin)),
+             "det A, scale-aware singularity measures, the reaction margins of VS and MC"),
         Term("Jcom", (("q_all", q),), (("Jcom", pin_functions["com"](q, v)[2]),),
              "whole-system centre-of-mass Jacobian, world frame"),
         Term("Lbm", (("q_all", q), ("v_all", v)), (("L_bm", ca.mtimes(H_bm, qdot)),),

@@ -6,9 +6,9 @@
 #include "genfn.h"
 #include "traj.h"
 
-enum { LAW_N_IN = 6, LAW_N_OUT = 5 };
-
-static const genfn_t LAWS[3] = {GENFN(ctrl_vs), GENFN(ctrl_vs_off), GENFN(ctrl_mc)};
+static const genfn_t LAWS[FBM_N_MODES] = {
+    [FBM_MODE_VS] = GENFN(ctrl_vs), [FBM_MODE_VS_OFF] = GENFN(ctrl_vs_off),
+    [FBM_MODE_MC] = GENFN(ctrl_mc)};
 static const genfn_t TIP = GENFN(tip);
 static const double Q_REST[FBM_NV] = FBM_Q_REST;
 static const double TORQUE_LIMIT[FBM_NA] = FBM_TORQUE_LIMIT;
@@ -20,6 +20,7 @@ typedef struct {
     double qddot_r[FBM_NA];
     double vdot_b[FBM_NB];
     double det_a;
+    double margin;
     double momentum[FBM_NMOM];
 } law_out_t;
 
@@ -70,21 +71,24 @@ static void clear_law_out(law_out_t *out)
         out->momentum[i] = 0.0;
     }
     out->det_a = NAN;
+    out->margin = NAN;
 }
 
+/* The laws' gains vector (layout FBM_GAIN_*). K_L starts at zero unless it always acts. */
 static void pack_gains(const ctl_params_t *p, double gains[FBM_NGAIN])
 {
     int i;
     for (i = 0; i < 6; ++i) {
-        gains[i] = p->kp[i];
-        gains[6 + i] = p->kd[i];
+        gains[FBM_GAIN_KP + i] = p->kp[i];
+        gains[FBM_GAIN_KD + i] = p->kd[i];
     }
     for (i = 0; i < FBM_NB; ++i) {
-        gains[12 + i] = p->kvs[i];
+        gains[FBM_GAIN_KVS + i] = p->kvs[i];
     }
     for (i = 0; i < FBM_NMOM; ++i) {
-        gains[12 + FBM_NB + i] = p->kmc[i];
+        gains[FBM_GAIN_KMC + i] = p->kmc[i];
     }
+    gains[FBM_GAIN_KL] = p->self_motion_damping == CTL_DAMP_ALWAYS ? p->kl : 0.0;
 }
 
 static int tip_pose(const double q[FBM_NV], double p[3], double R[9])
@@ -110,10 +114,15 @@ ctl_status_t ctl_init(const ctl_params_t *params, const double q0[FBM_NV])
     if (ctl_params_check(params, NULL) != CTL_OK || !all_finite(q0, FBM_NV)) {
         return CTL_ERR_PARAMS;
     }
-    for (i = 0; i < 3; ++i) {
+    for (i = 0; i < FBM_N_MODES; ++i) {
+        static const int in_sizes[FBM_LAW_N_IN] = FBM_LAW_IN_SIZES;
+        static const int out_sizes[FBM_LAW_N_OUT] = FBM_LAW_OUT_SIZES;
         genfn_status_t st = genfn_check(&LAWS[i]);
         if (st != GENFN_OK) {
             return st == GENFN_ERR_WORK ? CTL_ERR_WORK : CTL_ERR_SPARSITY;
+        }
+        if (genfn_check_layout(&LAWS[i], FBM_LAW_N_IN, in_sizes, FBM_LAW_N_OUT, out_sizes) != GENFN_OK) {
+            return CTL_ERR_LAYOUT;
         }
     }
     if (genfn_check(&TIP) != GENFN_OK) {
@@ -212,24 +221,25 @@ static int evaluate_law(const double q[FBM_NV], const double v[FBM_NV],
                         const double vdot_b_meas[FBM_NB], law_out_t *out)
 {
     static const double zeros[FBM_NB] = {0.0};
-    const double *in[LAW_N_IN];
-    double *res[LAW_N_OUT];
-    in[0] = q;
-    in[1] = v;
-    in[2] = g_ctl.ref;
-    in[3] = g_ctl.mom_hold;
-    in[4] = g_ctl.gains;
-    in[5] = vdot_b_meas != NULL ? vdot_b_meas : zeros;
-    res[0] = out->tau;
-    res[1] = out->qddot_r;
-    res[2] = out->vdot_b;
-    res[3] = &out->det_a;
-    res[4] = out->momentum;
-    if (genfn_call(&LAWS[g_ctl.mode], &g_ctl.work, in, LAW_N_IN, res, LAW_N_OUT) != 0) {
+    const double *in[FBM_LAW_N_IN];
+    double *res[FBM_LAW_N_OUT];
+    in[FBM_LAW_IN_Q_ALL] = q;
+    in[FBM_LAW_IN_V_ALL] = v;
+    in[FBM_LAW_IN_REF] = g_ctl.ref;
+    in[FBM_LAW_IN_MOM_HOLD] = g_ctl.mom_hold;
+    in[FBM_LAW_IN_GAINS] = g_ctl.gains;
+    in[FBM_LAW_IN_VDOT_B_MEAS] = vdot_b_meas != NULL ? vdot_b_meas : zeros;
+    res[FBM_LAW_OUT_TAU] = out->tau;
+    res[FBM_LAW_OUT_QDDOT_R] = out->qddot_r;
+    res[FBM_LAW_OUT_VDOT_B] = out->vdot_b;
+    res[FBM_LAW_OUT_DETA] = &out->det_a;
+    res[FBM_LAW_OUT_MARGIN] = &out->margin;
+    res[FBM_LAW_OUT_MOMENTUM] = out->momentum;
+    if (genfn_call(&LAWS[g_ctl.mode], &g_ctl.work, in, FBM_LAW_N_IN, res, FBM_LAW_N_OUT) != 0) {
         return 0;
     }
     return all_finite(out->tau, FBM_NA) && all_finite(out->qddot_r, FBM_NA) &&
-           all_finite(out->vdot_b, FBM_NB) && isfinite(out->det_a) &&
+           all_finite(out->vdot_b, FBM_NB) && isfinite(out->det_a) && isfinite(out->margin) &&
            all_finite(out->momentum, FBM_NMOM);
 }
 
@@ -284,8 +294,21 @@ static int should_enter(double t, const law_out_t *out)
     case CTL_ENTER_BASE_ACCEL: return max_abs_at_least(out->vdot_b, FBM_NB, p->a_max);
     case CTL_ENTER_DET_BELOW: return fabs(out->det_a) <= p->d_max;
     case CTL_ENTER_TIME: return t >= p->t_in;
+    case CTL_ENTER_MARGIN_BELOW: return out->margin <= p->margin_in;
     default: return 0;
     }
+}
+
+/* Whether this step's outputs are in the low region that arms the exit rule: an exit on a
+ * measure rising again needs the measure to have been low inside (an entry made early, on
+ * the base acceleration or by time, is not left at once). */
+static int exit_armed_by(const law_out_t *out)
+{
+    const ctl_params_t *p = &g_ctl.params;
+    if (p->exit == CTL_EXIT_MARGIN_ABOVE) {
+        return out->margin <= p->margin_in;
+    }
+    return fabs(out->det_a) <= p->d_max;
 }
 
 static int should_exit(double t, const law_out_t *out)
@@ -294,6 +317,7 @@ static int should_exit(double t, const law_out_t *out)
     switch (p->exit) {
     case CTL_EXIT_DET_ABOVE: return g_ctl.armed && fabs(out->det_a) >= p->d_max;
     case CTL_EXIT_TIME: return t >= p->t_out;
+    case CTL_EXIT_MARGIN_ABOVE: return g_ctl.armed && out->margin >= p->margin_out;
     default: return 0;
     }
 }
@@ -332,14 +356,14 @@ static void supervise(double t, const law_out_t *out)
             }
             g_ctl.entries++;
             g_ctl.mode = p->inside_mode;
-            g_ctl.armed = fabs(out->det_a) <= p->d_max;
+            g_ctl.armed = exit_armed_by(out);
             for (i = 0; i < FBM_NMOM; ++i) {
                 g_ctl.mom_hold[i] = out->momentum[i]; /* sample and hold at t_in (eq. 24) */
             }
             g_ctl.health.mode_switches++;
         }
     } else if (g_ctl.inside) {
-        if (fabs(out->det_a) <= p->d_max) {
+        if (exit_armed_by(out)) {
             g_ctl.armed = 1;
         }
         if (should_exit(t, out)) {
@@ -349,6 +373,9 @@ static void supervise(double t, const law_out_t *out)
                 replan_after_exit(t);
             }
             g_ctl.mode = CTL_MODE_VS;
+            if (p->self_motion_damping == CTL_DAMP_AFTER_EXIT) {
+                g_ctl.gains[FBM_GAIN_KL] = p->kl; /* from the first exit on */
+            }
             g_ctl.health.mode_switches++;
             g_ctl.entered = g_ctl.entries >= p->max_entries; /* may enter again */
         }
@@ -364,6 +391,7 @@ static void fill_telemetry(ctl_telemetry_t *tel, int mode)
     }
     tel->mode = mode;
     tel->det_a = g_ctl.last.det_a;
+    tel->margin = g_ctl.last.margin;
     for (i = 0; i < FBM_NB; ++i) {
         tel->vdot_b[i] = g_ctl.last.vdot_b[i];
     }
@@ -450,6 +478,7 @@ const char *ctl_status_name(ctl_status_t status)
     case CTL_ERR_SPARSITY: return "generated output not dense";
     case CTL_ERR_INPUT: return "invalid input";
     case CTL_ERR_OUTPUT: return "non-finite law output";
+    case CTL_ERR_LAYOUT: return "law interface differs from the generated header";
     default: return "unknown status";
     }
 }

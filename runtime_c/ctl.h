@@ -22,23 +22,38 @@ typedef enum {
     CTL_ERR_WORK = 20,           /* a generated function needs more work memory than reserved */
     CTL_ERR_SPARSITY = 21,       /* a generated output is not dense */
     CTL_ERR_INPUT = 22,          /* an input is non-finite or out of range: safe torque output */
-    CTL_ERR_OUTPUT = 23          /* the law's output is non-finite: safe torque output */
+    CTL_ERR_OUTPUT = 23,         /* the law's output is non-finite: safe torque output */
+    CTL_ERR_LAYOUT = 24          /* a law's inputs or outputs differ from the header's layout */
 } ctl_status_t;
 
-typedef enum { CTL_MODE_VS = 0, CTL_MODE_VS_OFF = 1, CTL_MODE_MC = 2 } ctl_mode_t;
+/* The modes, numbered as the generated laws (FBM_MODE_*, codegen/contract.py). */
+typedef enum {
+    CTL_MODE_VS = FBM_MODE_VS,          /* vibration suppression (eqs. 12, 19, 21) */
+    CTL_MODE_VS_OFF = FBM_MODE_VS_OFF,  /* the null-space term removed (eq. 26, beta = 0) */
+    CTL_MODE_MC = FBM_MODE_MC           /* momentum conservation (eqs. 13, 16, 38) */
+} ctl_mode_t;
+
+/* When the VS law's self-motion damping K_L acts (FBM_DAMPING_*, codegen/contract.py). */
+typedef enum {
+    CTL_DAMP_NEVER = FBM_DAMPING_NEVER,
+    CTL_DAMP_AFTER_EXIT = FBM_DAMPING_AFTER_EXIT, /* from the first neighbourhood exit on */
+    CTL_DAMP_ALWAYS = FBM_DAMPING_ALWAYS
+} ctl_damping_t;
 
 /* How the neighbourhood of the dynamic singularity is entered and left. */
 typedef enum {
     CTL_ENTER_NEVER = 0,         /* stay in VS for the whole run */
     CTL_ENTER_BASE_ACCEL = 1,    /* |vdot_b| >= a_max (the paper's planar t_in) */
     CTL_ENTER_DET_BELOW = 2,     /* |det A| <= d_max */
-    CTL_ENTER_TIME = 3           /* t >= t_in */
+    CTL_ENTER_TIME = 3,          /* t >= t_in */
+    CTL_ENTER_MARGIN_BELOW = 4   /* reaction margin <= margin_in (dimensionless, ours) */
 } ctl_enter_t;
 
 typedef enum {
     CTL_EXIT_NEVER = 0,
     CTL_EXIT_DET_ABOVE = 1,      /* |det A| >= d_max, once |det A| has been below d_max inside */
-    CTL_EXIT_TIME = 2            /* t >= t_out */
+    CTL_EXIT_TIME = 2,           /* t >= t_out */
+    CTL_EXIT_MARGIN_ABOVE = 3    /* margin >= margin_out, once it has been <= margin_in inside */
 } ctl_exit_t;
 /* After an exit the neighbourhood may be entered again, up to max_entries times in all; the
  * MC momentum is sampled anew at every entry. */
@@ -59,11 +74,14 @@ typedef struct {
     double kd[6];                /* 1/s, K_d, >= 0 */
     double kvs[FBM_NB];          /* VS gain K_vs (N s/m or N m s/rad), >= 0 */
     double kmc[FBM_NMOM];        /* MC gain K_mc (1/s), >= 0 */
+    double kl;                   /* VS self-motion damping K_L (1/s), >= 0 */
+    int self_motion_damping;     /* ctl_damping_t: when K_L acts */
     int inside_mode;             /* ctl_mode_t used inside the neighbourhood */
     int enter;                   /* ctl_enter_t */
     int exit;                    /* ctl_exit_t */
     double a_max;                /* m/s^2 or rad/s^2, for CTL_ENTER_BASE_ACCEL, > 0 */
     double d_max;                /* unit of det A, for the det triggers, > 0 */
+    double margin_in, margin_out;/* reaction margin thresholds, 0 < margin_in <= margin_out <= 1 */
     double t_in, t_out;          /* s, for the time triggers, 0 <= t_in < t_out */
     int reparameterize;          /* 0/1: during MC the path parameter follows the tip (eq. 31) */
     int replan;                  /* 0/1: after t_out a new quintic to rest at the goal */
@@ -86,6 +104,7 @@ typedef struct {
 typedef struct {
     int mode;                    /* ctl_mode_t of this step */
     double det_a;                /* det A (or det(A A^T)) at this state */
+    double margin;               /* reaction margin at this state, [0, 1] */
     double vdot_b[FBM_NB];       /* base acceleration the law used */
     double momentum[FBM_NMOM];   /* momentum rows of ctrl_mc at this state */
     double qddot_r[FBM_NA];      /* commanded joint acceleration */
@@ -103,8 +122,8 @@ void ctl_params_default(ctl_params_t *params);
  * it points to a static text naming the first bad entry and the expected range. */
 ctl_status_t ctl_params_check(const ctl_params_t *params, const char **what);
 
-/* Validate params, check the generated functions' work sizes and sparsity, and latch the
- * start of the path from the initial configuration.
+/* Validate params, check the generated functions' work sizes, sparsity and the laws' input and
+ * output layout (FBM_LAW_*), and latch the start of the path from the initial configuration.
  * \param[in] params   the parameter table (copied)
  * \param[in] q0       initial configuration q_all (dim FBM_NV) */
 ctl_status_t ctl_init(const ctl_params_t *params, const double q0[FBM_NV]);

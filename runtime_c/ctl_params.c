@@ -22,11 +22,15 @@ void ctl_params_default(ctl_params_t *params)
     for (i = 0; i < FBM_NMOM; ++i) {
         params->kmc[i] = 0.0;
     }
+    params->kl = 0.0;
+    params->self_motion_damping = CTL_DAMP_NEVER;
     params->inside_mode = CTL_MODE_VS_OFF;
     params->enter = CTL_ENTER_NEVER;
     params->exit = CTL_EXIT_NEVER;
     params->a_max = 1.0;
     params->d_max = 1.0;
+    params->margin_in = 0.5;
+    params->margin_out = 0.5;
     params->t_in = 0.0;
     params->t_out = 1.0;
     params->reparameterize = 0;
@@ -70,16 +74,23 @@ ctl_status_t ctl_params_check(const ctl_params_t *params, const char **what)
         bad = "kvs must be finite numbers >= 0";
     } else if (!all_nonneg(p->kmc, FBM_NMOM)) {
         bad = "kmc must be finite numbers >= 0";
+    } else if (!is_nonneg(p->kl)) {
+        bad = "kl must be a finite number >= 0";
+    } else if (p->self_motion_damping < CTL_DAMP_NEVER || p->self_motion_damping > CTL_DAMP_ALWAYS) {
+        bad = "self_motion_damping must be never, after_exit or always";
     } else if (p->inside_mode < CTL_MODE_VS || p->inside_mode > CTL_MODE_MC) {
         bad = "inside_mode must be vs, vs_off or mc";
-    } else if (p->enter < CTL_ENTER_NEVER || p->enter > CTL_ENTER_TIME) {
-        bad = "enter must be never, base_accel, det_below or time";
-    } else if (p->exit < CTL_EXIT_NEVER || p->exit > CTL_EXIT_TIME) {
-        bad = "exit must be never, det_above or time";
+    } else if (p->enter < CTL_ENTER_NEVER || p->enter > CTL_ENTER_MARGIN_BELOW) {
+        bad = "enter must be never, base_accel, det_below, time or margin_below";
+    } else if (p->exit < CTL_EXIT_NEVER || p->exit > CTL_EXIT_MARGIN_ABOVE) {
+        bad = "exit must be never, det_above, time or margin_above";
     } else if (!is_pos(p->a_max)) {
         bad = "a_max must be > 0";
     } else if (!is_pos(p->d_max)) {
         bad = "d_max must be > 0";
+    } else if (!(is_pos(p->margin_in) && isfinite(p->margin_out) && p->margin_in <= p->margin_out &&
+                 p->margin_out <= 1.0)) {
+        bad = "margin_in and margin_out must satisfy 0 < margin_in <= margin_out <= 1";
     } else if (!(is_nonneg(p->t_in) && isfinite(p->t_out) && p->t_out > p->t_in)) {
         bad = "t_in and t_out must satisfy 0 <= t_in < t_out";
     } else if ((p->reparameterize != 0 && p->reparameterize != 1) || (p->replan != 0 && p->replan != 1)) {

@@ -1,6 +1,8 @@
 /* The model the runtime is compiled for: the generated header of one model, chosen by the
  * build with -DFBM_MODEL_HEADER='"<model>_model.h"' and -Igenerated/<model>. It provides the
- * dimensions (FBM_NV, FBM_NB, FBM_NA, FBM_NT, FBM_NMOM, FBM_NGAIN), the work sizes
+ * dimensions (FBM_NV, FBM_NB, FBM_NA, FBM_NT, FBM_NMOM), the laws' interface (FBM_NGAIN and
+ * the FBM_GAIN_* offsets, FBM_NREF and the FBM_REF_* offsets, FBM_LAW_* input and output
+ * indices, FBM_MODE_* numbers; codegen/contract.py is their one source), the work sizes
  * (FBM_SZ_ARG, _RES, _IW, _W), the model constants (FBM_Q_REST, FBM_TORQUE_LIMIT,
  * FBM_PATH_DIRECTION, FBM_PATH_LENGTH), FBM_FN(term), the name of a generated function, and
  * includes CasADi's header with the prototypes of the generated functions. */
@@ -28,7 +30,5 @@
 
 /* A zero-length array is not C99: work arrays have at least one element. */
 #define FBM_ATLEAST1(n) ((n) > 0 ? (n) : 1)
-
-#define FBM_NREF 24 /* p_d (3), R_d (9, column-major), V_d (6), Vdot_d (6) */
 
 #endif /* FBM_MODEL_H */

@@ -22,6 +22,35 @@ genfn_status_t genfn_check(const genfn_t *fn)
     return GENFN_OK;
 }
 
+/* The number of entries of a CasADi sparsity pattern (nrow, ncol, then 1 for dense, or
+ * colind[ncol + 1] and row[nnz]). */
+static casadi_int pattern_nnz(const casadi_int *sp)
+{
+    return sp[2] == 1 ? sp[0] * sp[1] : sp[2 + sp[1]];
+}
+
+static int sizes_match(genfn_sparsity_t sparsity, int n, const int *sizes)
+{
+    int i;
+    for (i = 0; i < n; ++i) {
+        const casadi_int *sp = sparsity((casadi_int)i);
+        if (sp == NULL || pattern_nnz(sp) != (casadi_int)sizes[i]) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+genfn_status_t genfn_check_layout(const genfn_t *fn, int n_in, const int *in_sizes, int n_out,
+                                  const int *out_sizes)
+{
+    if (fn->n_in() != (casadi_int)n_in || fn->n_out() != (casadi_int)n_out ||
+        !sizes_match(fn->sparsity_in, n_in, in_sizes) || !sizes_match(fn->sparsity_out, n_out, out_sizes)) {
+        return GENFN_ERR_LAYOUT;
+    }
+    return GENFN_OK;
+}
+
 int genfn_call(const genfn_t *fn, genfn_work_mem_t *mem, const double *const *in, int n_in,
                double *const *out, int n_out)
 {

@@ -15,13 +15,16 @@ typedef casadi_int (*genfn_count_t)(void);
 typedef struct {
     genfn_eval_t eval;
     genfn_work_t work;
+    genfn_sparsity_t sparsity_in;
     genfn_sparsity_t sparsity_out;
+    genfn_count_t n_in;
     genfn_count_t n_out;
 } genfn_t;
 
 /* A descriptor of the generated function FBM_FN(term). */
 #define GENFN(term)                                                                        \
-    { FBM_FN(term), FBM_FN(term##_work), FBM_FN(term##_sparsity_out), FBM_FN(term##_n_out) }
+    { FBM_FN(term), FBM_FN(term##_work), FBM_FN(term##_sparsity_in),                       \
+      FBM_FN(term##_sparsity_out), FBM_FN(term##_n_in), FBM_FN(term##_n_out) }
 
 /* Work arrays of one caller, sized from the generated macros (overridable for fault tests). */
 #ifndef GENFN_ARG_SIZE
@@ -44,10 +47,21 @@ typedef struct {
     casadi_real w[GENFN_W_SIZE];
 } genfn_work_mem_t;
 
-typedef enum { GENFN_OK = 0, GENFN_ERR_WORK = 1, GENFN_ERR_SPARSITY = 2 } genfn_status_t;
+typedef enum {
+    GENFN_OK = 0,
+    GENFN_ERR_WORK = 1,      /* more work memory than the arrays hold */
+    GENFN_ERR_SPARSITY = 2,  /* an output is not dense */
+    GENFN_ERR_LAYOUT = 3     /* the number or the sizes of the inputs or outputs differ */
+} genfn_status_t;
 
 /* Check that fn fits the work arrays and that all its outputs are dense. */
 genfn_status_t genfn_check(const genfn_t *fn);
+
+/* Check that fn has n_in inputs and n_out outputs of the given numbers of entries (the layout
+ * the caller was compiled for, e.g. FBM_LAW_IN_SIZES): a library generated for another layout
+ * is refused instead of read out of bounds. */
+genfn_status_t genfn_check_layout(const genfn_t *fn, int n_in, const int *in_sizes, int n_out,
+                                  const int *out_sizes);
 
 /* Evaluate fn: inputs and outputs as arrays of pointers (n_in and n_out entries; n_in is
  * every input of fn, none null: the generated code reads every input, codegen/generate.py).

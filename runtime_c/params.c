@@ -301,7 +301,8 @@ typedef enum {
     K_MODEL = 0, K_DT, K_DURATION, K_REST, K_KP, K_KD, K_KVS, K_KMC, K_INSIDE_MODE, K_ENTER,
     K_EXIT, K_A_MAX, K_D_MAX, K_T_IN, K_T_OUT, K_REPARAMETERIZE, K_REPLAN, K_MAX_DEFLECTION,
     K_MAX_RATE, K_MAX_HOLD_STEPS, K_PLANT_MAX_DEFLECTION, K_PLANT_MAX_RATE,
-    K_INITIAL_DEFLECTION, K_MAX_ENTRIES, K_COUNT
+    K_INITIAL_DEFLECTION, K_MAX_ENTRIES, K_KL, K_SELF_MOTION_DAMPING, K_MARGIN_IN,
+    K_MARGIN_OUT, K_COUNT
 } key_id_t;
 
 typedef enum { T_NAME, T_REAL, T_INT, T_ENUM } key_type_t;
@@ -330,9 +331,13 @@ static const enum_name_t MODE_NAMES[] = {
     {"vs", CTL_MODE_VS}, {"vs_off", CTL_MODE_VS_OFF}, {"mc", CTL_MODE_MC}};
 static const enum_name_t ENTER_NAMES[] = {
     {"never", CTL_ENTER_NEVER}, {"base_accel", CTL_ENTER_BASE_ACCEL},
-    {"det_below", CTL_ENTER_DET_BELOW}, {"time", CTL_ENTER_TIME}};
+    {"det_below", CTL_ENTER_DET_BELOW}, {"time", CTL_ENTER_TIME},
+    {"margin_below", CTL_ENTER_MARGIN_BELOW}};
 static const enum_name_t EXIT_NAMES[] = {
-    {"never", CTL_EXIT_NEVER}, {"det_above", CTL_EXIT_DET_ABOVE}, {"time", CTL_EXIT_TIME}};
+    {"never", CTL_EXIT_NEVER}, {"det_above", CTL_EXIT_DET_ABOVE}, {"time", CTL_EXIT_TIME},
+    {"margin_above", CTL_EXIT_MARGIN_ABOVE}};
+static const enum_name_t DAMPING_NAMES[] = {
+    {"never", CTL_DAMP_NEVER}, {"after_exit", CTL_DAMP_AFTER_EXIT}, {"always", CTL_DAMP_ALWAYS}};
 
 #define NNAMES(a) (sizeof(a) / sizeof((a)[0]))
 #define REAL(nm, cnt, lk, l, hk, h, ex) {nm, T_REAL, cnt, lk, hk, l, h, 0, 0, NULL, 0u, ex}
@@ -349,8 +354,8 @@ static const key_def_t KEYS[] = {
     REAL("kvs", (size_t)FBM_NB, B_INCL, 0.0, B_NONE, 0.0, ">= 0"),
     REAL("kmc", (size_t)FBM_NMOM, B_INCL, 0.0, B_NONE, 0.0, ">= 0"),
     ENUM("inside_mode", MODE_NAMES, "one of vs, vs_off, mc"),
-    ENUM("enter", ENTER_NAMES, "one of never, base_accel, det_below, time"),
-    ENUM("exit", EXIT_NAMES, "one of never, det_above, time"),
+    ENUM("enter", ENTER_NAMES, "one of never, base_accel, det_below, time, margin_below"),
+    ENUM("exit", EXIT_NAMES, "one of never, det_above, time, margin_above"),
     REAL("a_max", 1u, B_EXCL, 0.0, B_NONE, 0.0, "> 0"),
     REAL("d_max", 1u, B_EXCL, 0.0, B_NONE, 0.0, "> 0"),
     REAL("t_in", 1u, B_INCL, 0.0, B_NONE, 0.0, ">= 0 s"),
@@ -365,6 +370,10 @@ static const key_def_t KEYS[] = {
     REAL("initial_deflection", (size_t)FBM_NB, B_NONE, 0.0, B_NONE, 0.0,
          "with |x| < plant_max_deflection"), /* checked after all keys */
     INT("max_entries", 1, 1000000, "in [1, 1000000]"),
+    REAL("kl", 1u, B_INCL, 0.0, B_NONE, 0.0, ">= 0 (1/s)"),
+    ENUM("self_motion_damping", DAMPING_NAMES, "one of never, after_exit, always"),
+    REAL("margin_in", 1u, B_EXCL, 0.0, B_INCL, 1.0, "in (0, 1]"),
+    REAL("margin_out", 1u, B_EXCL, 0.0, B_INCL, 1.0, "in [margin_in, 1]"), /* checked after all keys */
 };
 
 #undef REAL
@@ -388,6 +397,9 @@ static double *real_target(sil_params_t *p, key_id_t id)
     case K_KD: return p->ctl.kd;
     case K_KVS: return p->ctl.kvs;
     case K_KMC: return p->ctl.kmc;
+    case K_KL: return &p->ctl.kl;
+    case K_MARGIN_IN: return &p->ctl.margin_in;
+    case K_MARGIN_OUT: return &p->ctl.margin_out;
     case K_A_MAX: return &p->ctl.a_max;
     case K_D_MAX: return &p->ctl.d_max;
     case K_T_IN: return &p->ctl.t_in;
@@ -411,6 +423,7 @@ static int *int_target(sil_params_t *p, key_id_t id)
     case K_REPLAN: return &p->ctl.replan;
     case K_MAX_HOLD_STEPS: return &p->ctl.max_hold_steps;
     case K_MAX_ENTRIES: return &p->ctl.max_entries;
+    case K_SELF_MOTION_DAMPING: return &p->ctl.self_motion_damping;
     default: return NULL;
     }
 }
@@ -847,6 +860,21 @@ static void msg_missing(msg_t *m, const key_def_t *k)
     msg_str(m, ")");
 }
 
+/* "line N: <hi> must be > <lo> ('<lo value>' at line M); got '<hi value>'" */
+static void msg_order(msg_t *m, const parse_book_t *book, key_id_t hi, key_id_t lo, const char *relation)
+{
+    msg_line(m, book->seen[hi]);
+    msg_str(m, KEYS[hi].name);
+    msg_str(m, relation);
+    msg_str(m, KEYS[lo].name);
+    msg_str(m, " (");
+    msg_quote(m, book->values[lo].p, book->values[lo].n);
+    msg_str(m, " at line ");
+    msg_size(m, book->seen[lo]);
+    msg_str(m, "); got ");
+    msg_quote(m, book->values[hi].p, book->values[hi].n);
+}
+
 /* After all lines: missing keys, then the checks that involve two keys. */
 static int check_all(msg_t *m, const sil_params_t *p, const parse_book_t *book)
 {
@@ -866,13 +894,11 @@ static int check_all(msg_t *m, const sil_params_t *p, const parse_book_t *book)
         }
     }
     if (!(p->ctl.t_out > p->ctl.t_in)) {
-        msg_line(m, seen[K_T_OUT]);
-        msg_str(m, "t_out must be > t_in (");
-        msg_quote(m, values[K_T_IN].p, values[K_T_IN].n);
-        msg_str(m, " at line ");
-        msg_size(m, seen[K_T_IN]);
-        msg_str(m, "); got ");
-        msg_quote(m, values[K_T_OUT].p, values[K_T_OUT].n);
+        msg_order(m, book, K_T_OUT, K_T_IN, " must be > ");
+        return -1;
+    }
+    if (!(p->ctl.margin_out >= p->ctl.margin_in)) {
+        msg_order(m, book, K_MARGIN_OUT, K_MARGIN_IN, " must be >= ");
         return -1;
     }
     for (i = 0u; i < (size_t)FBM_NB; ++i) {

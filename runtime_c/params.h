@@ -12,8 +12,8 @@
  *   kvs                   FBM_NB numbers >= 0
  *   kmc                   FBM_NMOM numbers >= 0
  *   inside_mode           vs | vs_off | mc
- *   enter                 never | base_accel | det_below | time
- *   exit                  never | det_above | time
+ *   enter                 never | base_accel | det_below | time | margin_below
+ *   exit                  never | det_above | time | margin_above
  *   a_max                 > 0
  *   d_max                 > 0
  *   t_in                  >= 0
@@ -27,6 +27,10 @@
  *   plant_max_rate        > 0, breakdown bound of the simulated plant
  *   initial_deflection    FBM_NB numbers, q_b - q_rest at t = 0, each |.| < plant_max_deflection
  *   max_entries           integer in [1, 1000000], times the neighbourhood may be entered
+ *   kl                    >= 0 (1/s), the VS law's self-motion damping K_L
+ *   self_motion_damping   never | after_exit | always: when K_L acts
+ *   margin_in             in (0, 1], the reaction margin that enters the neighbourhood
+ *   margin_out            in [margin_in, 1], the reaction margin that leaves it
  *
  * Details of the syntax (as implemented by params.c):
  *   - Keys are case-sensitive and may appear in any order. Spaces and tabs around the key, the

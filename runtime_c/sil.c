@@ -58,7 +58,7 @@ static void write_header(FILE *f)
     for (i = 0; i < FBM_NV; ++i) fprintf(f, ",q_%d", i);
     for (i = 0; i < FBM_NV; ++i) fprintf(f, ",v_%d", i);
     for (i = 0; i < FBM_NA; ++i) fprintf(f, ",tau_%d", i);
-    fputs(",detA", f);
+    fputs(",detA,margin", f);
     for (i = 0; i < 3; ++i) fprintf(f, ",tip_%d", i);
     for (i = 0; i < 3; ++i) fprintf(f, ",tip_ref_%d", i);
     for (i = 0; i < FBM_NB; ++i) fprintf(f, ",vdot_b_%d", i);
@@ -74,7 +74,7 @@ static void write_row(FILE *f, double t, int status, const double q[FBM_NV], con
     for (i = 0; i < FBM_NV; ++i) fprintf(f, ",%.12g", q[i]);
     for (i = 0; i < FBM_NV; ++i) fprintf(f, ",%.12g", v[i]);
     for (i = 0; i < FBM_NA; ++i) fprintf(f, ",%.12g", tau[i]);
-    fprintf(f, ",%.12g", tel->det_a);
+    fprintf(f, ",%.12g,%.12g", tel->det_a, tel->margin);
     for (i = 0; i < 3; ++i) fprintf(f, ",%.12g", tip[i]);
     for (i = 0; i < 3; ++i) fprintf(f, ",%.12g", tel->ref[i]);
     for (i = 0; i < FBM_NB; ++i) fprintf(f, ",%.12g", tel->vdot_b[i]);

@@ -68,21 +68,21 @@ void traj_time_law(const traj_t *traj, double t, double *s, double *sdot, double
     *sddot = 2.0 * c[2] + tau * (6.0 * c[3] + tau * (12.0 * c[4] + tau * 20.0 * c[5]));
 }
 
-void traj_reference(const traj_t *traj, double s, double sdot, double sddot, double ref[24])
+void traj_reference(const traj_t *traj, double s, double sdot, double sddot, double ref[FBM_NREF])
 {
     int i;
     if (traj == NULL || ref == NULL) {
         return;
     }
-    for (i = 0; i < 3; ++i) {
-        ref[i] = traj->p0[i] + s * traj->length * traj->dir[i];
-        ref[12 + i] = sdot * traj->length * traj->dir[i];
-        ref[15 + i] = 0.0;
-        ref[18 + i] = sddot * traj->length * traj->dir[i];
-        ref[21 + i] = 0.0;
+    for (i = 0; i < 3; ++i) { /* the layout FBM_REF_* (codegen/contract.py) */
+        ref[FBM_REF_P_D + i] = traj->p0[i] + s * traj->length * traj->dir[i];
+        ref[FBM_REF_V_D + i] = sdot * traj->length * traj->dir[i];
+        ref[FBM_REF_V_D + 3 + i] = 0.0;
+        ref[FBM_REF_VDOT_D + i] = sddot * traj->length * traj->dir[i];
+        ref[FBM_REF_VDOT_D + 3 + i] = 0.0;
     }
     for (i = 0; i < 9; ++i) {
-        ref[3 + i] = traj->R0[i];
+        ref[FBM_REF_R_D + i] = traj->R0[i];
     }
 }
 

@@ -3,6 +3,8 @@
 #ifndef TRAJ_H
 #define TRAJ_H
 
+#include "fbm_model.h"
+
 typedef struct {
     double p0[3];     /* start of the path, world frame (m) */
     double R0[9];     /* orientation held along the path, column-major */
@@ -23,8 +25,8 @@ void traj_replan(traj_t *traj, double t, double s, double sdot, double sddot, do
 /* Path parameter and its derivatives at time t. */
 void traj_time_law(const traj_t *traj, double t, double *s, double *sdot, double *sddot);
 
-/* The reference (p_d, R_d column-major, V_d, Vdot_d; 24 numbers) at a path point. */
-void traj_reference(const traj_t *traj, double s, double sdot, double sddot, double ref[24]);
+/* The reference (p_d, R_d column-major, V_d, Vdot_d: the layout FBM_REF_*) at a path point. */
+void traj_reference(const traj_t *traj, double s, double sdot, double sddot, double ref[FBM_NREF]);
 
 /* The path parameter of the point of the path nearest to p, clamped to [0, 1]. */
 double traj_project(const traj_t *traj, const double p[3]);

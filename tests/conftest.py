@@ -9,7 +9,8 @@ import pytest
 import fixture_models
 from codegen.bridge import pinocchio_functions
 from codegen.compiled import load_compiled
-from codegen.control import derive_control, input_layout
+from codegen.contract import input_layout, pack_gains
+from codegen.control import derive_control
 from codegen.generate import generate
 from codegen.model import load_model
 from codegen.paths import REPO_ROOT, generated_dir
@@ -104,8 +105,9 @@ def random_control_inputs(model, count=N_STATES, seed=1):
                               rng.normal(0, 0.1, 6), rng.normal(0, 0.5, 6)])
         sizes = dict(input_layout(model))
         mom_hold = rng.normal(0, 0.1, sizes["mom_hold"])
-        gains = np.concatenate([rng.uniform(1e2, 2e4, 6), rng.uniform(10, 200, 6),
-                                rng.uniform(0, 20, model.k), rng.uniform(10, 200, sizes["mom_hold"])])
+        gains = pack_gains(model, kp=rng.uniform(1e2, 2e4, 6), kd=rng.uniform(10, 200, 6),
+                           kvs=rng.uniform(0, 20, model.k), kmc=rng.uniform(10, 200, sizes["mom_hold"]),
+                           kl=rng.uniform(0.5, 5))
         vdot_b_meas = rng.normal(0, 0.1, model.k)
         out.append({"q_all": q, "v_all": v, "ref": ref, "mom_hold": mom_hold, "gains": gains,
                     "vdot_b_meas": vdot_b_meas})

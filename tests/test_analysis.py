@@ -22,6 +22,7 @@ from scipy.optimize import linear_sum_assignment
 from codegen import lmi
 from codegen.analysis import (ClosedLoop, add_parser, analyze, closed_loop, modal_analysis,
                               references, write_index)
+from codegen.contract import gain_slices, pack_gains
 from codegen.model import load_model
 from codegen.reference import ReferenceController
 from codegen.reference_sim import ReferenceLoop
@@ -79,8 +80,9 @@ def test_base_poles_at_rest_are_the_paper_closed_loop(planar, mode):
     # MC (eq. 24 with L_bm held): the tip's y row, the momentum decaying at -k_mc, the base with its
     # whole inertia H_b (the arm's relative momentum is held), and three zeros (tip x is free).
     model = planar.model
-    gains = load_scenario("planar3/slow_vs").gains
-    kp, kd, kvs, kmc = gains[0], gains[6], gains[12], gains[13]
+    gains = load_scenario("planar3/slow_vs").law_gains()
+    g = gain_slices(model)
+    kp, kd, kvs, kmc = gains[g["kp"]][0], gains[g["kd"]][0], gains[g["kvs"]][0], gains[g["kmc"]][0]
     q0, v0 = model.q_rest.copy(), np.zeros(model.nv)
     sys, info = planar.linearize(mode, q0, v0, _held_reference(planar, q0), np.zeros(1), gains, details=True)
     d_b, k_b = model.base_damping[0], model.base_stiffness[0]
@@ -101,15 +103,44 @@ def test_base_poles_at_rest_are_the_paper_closed_loop(planar, mode):
     assert abs(modal["abscissa"]) <= modal["marginal_tol"], "the zeros of the self-motion must read as marginal"
 
 
+@pytest.mark.parametrize("kl", [0.5, 2.0, 7.0])
+def test_self_motion_damping_at_rest_gives_its_closed_form(planar, kl):
+    # At rest with the tip held, the damping -K_L P_Je qdot makes the load force of VS
+    # K_vs v_b - K_L L_s, L_s = H_bm P_Je qdot the self-motion's coupling momentum, which then
+    # obeys dL_s/dt = K_vs v_b - K_L L_s (to first order at rest). With eq. 23 for the base:
+    #   m_eff xddot + (d_b + K_vs) xdot + k_b x = K_L L_s,
+    # the base and the self-motion share the cubic m_eff s^3 + (m_eff K_L + d_b + K_vs) s^2
+    # + (d_b K_L + k_b) s + k_b K_L; the tip rows keep eq. 18 and the self-motion's position a zero.
+    model = planar.model
+    gains = load_scenario("planar3/slow_vs").law_gains()
+    g = gain_slices(model)
+    gains[g["kl"]] = kl
+    kp, kd, kvs = gains[g["kp"]][0], gains[g["kd"]][0], gains[g["kvs"]][0]
+    q0 = model.q_rest.copy()
+    sys, coords = _linearized(planar, "vs", (q0, np.zeros(model.nv), _held_reference(planar, q0), np.zeros(1)),
+                              gains)
+    m_eff, d_b, k_b = _effective_mass(model, q0)[0, 0], model.base_damping[0], model.base_stiffness[0]
+    cubic = np.roots([m_eff, m_eff * kl + d_b + kvs, d_b * kl + k_b, k_b * kl])
+    tip = np.roots([1.0, kd, kp])
+    expected = np.concatenate([cubic, tip, tip, [0.0]])
+    poles = modal_analysis(sys, coords, model.k)["poles"]
+    assert _match(poles, expected) <= 1e-7 * np.abs(expected).max()
+
+
+def _linearized(loop, mode, args, gains):
+    sys, info = loop.linearize(mode, *args, gains, details=True)
+    return sys, info["coordinates"]
+
+
 def test_vs_gain_adds_exactly_to_the_base_damping(planar):
     # eq. 23 for several gains: the base pole pair's sum is -(d_b + k_vs) / m_eff
     model = planar.model
-    gains = load_scenario("planar3/slow_vs").gains
+    gains = load_scenario("planar3/slow_vs").law_gains()
     q0 = model.q_rest.copy()
     m_eff = _effective_mass(model, q0)[0, 0]
     for kvs in (0.0, 3.0, 10.0, 40.0):
         g = gains.copy()
-        g[12] = kvs
+        g[gain_slices(model)["kvs"]] = kvs
         sys, info = planar.linearize("vs", q0, np.zeros(model.nv), _held_reference(planar, q0), np.zeros(1), g,
                                      details=True)
         modal = modal_analysis(sys, info["coordinates"], model.k)
@@ -150,7 +181,7 @@ def test_linearisation_agrees_with_finite_differences_of_the_nonlinear_model(loo
     model = loop.model
     ctrl = ReferenceController(model)
     data = model.pin_model.createData()
-    gains = load_scenario(GAIN_SCENARIO[model.name]).gains
+    gains = load_scenario(GAIN_SCENARIO[model.name]).law_gains()
     q, v, ref, mom = _moving_point(loop, seed=7)
     sys = loop.linearize(mode, q, v, ref, mom, gains)
     x0 = np.concatenate([q, v])
@@ -185,7 +216,7 @@ def test_linearisation_agrees_with_finite_differences_of_the_nonlinear_model(loo
 
 def test_outputs_are_the_base_deflection_and_the_tip_error(planar):
     model = planar.model
-    gains = load_scenario("planar3/slow_vs").gains
+    gains = load_scenario("planar3/slow_vs").law_gains()
     q, v, ref, mom = _moving_point(planar, seed=3)
     sys = planar.linearize("vs", q, v, ref, mom, gains)
     joints = ("base_x", "joint1", "joint2", "joint3")
@@ -214,7 +245,7 @@ def test_outputs_are_the_base_deflection_and_the_tip_error(planar):
 # -- python-control against numpy / scipy --------------------------------------------------------
 def test_python_control_poles_frequency_and_time_responses_agree_with_numpy_and_scipy(planar):
     model = planar.model
-    gains = load_scenario("planar3/slow_vs").gains
+    gains = load_scenario("planar3/slow_vs").law_gains()
     q, v, ref, mom = _moving_point(planar, seed=11)
     sys = planar.linearize("vs", q, v, ref, mom, gains)
     A, B, C, D = (np.asarray(m) for m in (sys.A, sys.B, sys.C, sys.D))
@@ -417,13 +448,13 @@ def test_closed_loop_builds_for_any_model(fixture_build):
     model = load_model(fixture_build[0])
     cl = ClosedLoop(model)
     kp, kd = np.r_[400.0, 400.0, 0, 0, 0, 0], np.r_[40.0, 40.0, 0, 0, 0, 0]
-    gains = np.concatenate([kp, kd, [5.0, 5.0], [20.0, 20.0]])
+    gains = pack_gains(model, kp=kp, kd=kd, kvs=[5.0, 5.0], kmc=[20.0, 20.0])
     q0 = model.q_rest.copy()
     sys, info = cl.linearize("vs", q0, np.zeros(model.nv), _held_reference(cl, q0), np.zeros(cl.k_mom), gains,
                              details=True)
     modal = modal_analysis(sys, info["coordinates"], model.k)
     m_eff = _effective_mass(model, q0)
-    D = np.diag(model.base_damping) + np.diag(gains[12:14])
+    D = np.diag(model.base_damping) + np.diag(gains[gain_slices(model)["kvs"]])
     K = np.diag(model.base_stiffness)
     # eq. 23 in k = 2: the base poles are the eigenvalues of the quadratic pencil m_eff s^2 + D s + K
     pencil = np.block([[np.zeros((2, 2)), np.eye(2)], [-np.linalg.solve(m_eff, K), -np.linalg.solve(m_eff, D)]])
@@ -433,7 +464,7 @@ def test_closed_loop_builds_for_any_model(fixture_build):
 def test_clamped_torques_do_not_respond_to_the_state(planar):
     # with every torque beyond its limit, the clamped closed loop is the plant under constant torques
     model = planar.model
-    gains = load_scenario("planar3/slow_vs").gains
+    gains = load_scenario("planar3/slow_vs").law_gains()
     q, v, ref, mom = _moving_point(planar, seed=5)
     ref[:2] += 0.5  # a large tip error: the law asks for far more than 5 N m
     sys, info = planar.linearize("vs", q, v, ref, mom, gains, clamp=True, details=True)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from codegen.control import MODES, output_layout
+from codegen.contract import MODES, gain_slices, output_layout
 from codegen.reference import ReferenceController
 
 from conftest import assert_rel, random_control_inputs
@@ -89,19 +89,42 @@ def test_tip_acceleration_equals_the_resolved_acceleration(model, symbolic, refe
 
 
 def test_vs_null_space_term_delivers_the_load_force_command(model, symbolic):
-    # eqs. 19, 21: H_bm P_Je qddot_r = K_vs v_b - Hdot_bm qdot, so that (eq. 22)
-    # H_bm qddot + Hdot_bm qdot = H_bm J_e^+ (...) + K_vs v_b.
+    # eqs. 19, 21 with the self-motion damping: H_bm P_Je qddot_r = F_r - Hdot_bm qdot with
+    # F_r = K_vs v_b - K_L (L_bm - H_bm J_e^+ J_e qdot), so that (eq. 22)
+    # H_bm qddot + Hdot_bm qdot = H_bm J_e^+ (...) + F_r.
     if model.control.zeta == "eq37":
         pytest.skip("eq. 37 adds H_bm J^+ Jdot qdot to the commanded load force")
-    k = model.k
+    k, g = model.k, gain_slices(model)
     for inputs in random_control_inputs(model, 32):
         q, v = inputs["q_all"], inputs["v_all"]
         out = _call(symbolic["ctrl_vs"], inputs)
         J = np.array(symbolic["Je"](q))
-        P = np.eye(model.n) - np.linalg.pinv(J) @ J
+        J_pinv = np.linalg.pinv(J)
+        P = np.eye(model.n) - J_pinv @ J
         H = np.array(symbolic["Hbm"](q))
-        expected = inputs["gains"][12:12 + k] * v[:k] - np.array(symbolic["Hbmdot_qdot"](q, v)).ravel()
+        L_bm = np.array(symbolic["Lbm"](q, v)).ravel()
+        F_r = inputs["gains"][g["kvs"]] * v[:k] - inputs["gains"][g["kl"]] * (L_bm - H @ J_pinv @ J @ v[k:])
+        expected = F_r - np.array(symbolic["Hbmdot_qdot"](q, v)).ravel()
         assert_rel(H @ P @ out["qddot_r"], expected, 1e-8, "H_bm P qddot_r")
+
+
+def test_self_motion_damping_adds_minus_kl_times_the_self_motion(model, symbolic):
+    # The term is -K_L P_Je qdot in qddot_r, for every k (also where A is not square): the
+    # null-space part of qddot_r changes by exactly that, whatever Vdot_b the law resolves
+    # (a change of Vdot_b moves qddot_r along J_e^+ only, and P_Je J_e^+ = 0). The tip rows
+    # keep eq. 18 with the term on: test_tip_acceleration_equals_the_resolved_acceleration
+    # draws K_L > 0.
+    g = gain_slices(model)
+    for inputs in random_control_inputs(model, 16, seed=7):
+        q, v = inputs["q_all"], inputs["v_all"]
+        J = np.array(symbolic["Je"](q))
+        P = np.eye(model.n) - np.linalg.pinv(J) @ J
+        off = dict(inputs, gains=inputs["gains"].copy())
+        off["gains"][g["kl"]] = 0.0
+        on, without = _call(symbolic["ctrl_vs"], inputs), _call(symbolic["ctrl_vs"], off)
+        kl = inputs["gains"][g["kl"]][0]
+        assert_rel(P @ (on["qddot_r"] - without["qddot_r"]), -kl * (P @ v[model.k:]), 1e-9,
+                   "P_Je (qddot_r(K_L) - qddot_r(0))")
 
 
 def test_mc_commands_the_momentum_rate(model, symbolic, reference):
@@ -113,5 +136,5 @@ def test_mc_commands_the_momentum_rate(model, symbolic, reference):
         out = _call(symbolic["ctrl_mc"], inputs)
         H_mom = reference.momentum_map(q)
         rate = H_mom @ out["qddot_r"] + reference.momentum_map_dot_qdot(q, v)
-        expected = inputs["gains"][12 + k:12 + k + k_mom] * (inputs["mom_hold"] - out["momentum"])
+        expected = inputs["gains"][gain_slices(model)["kmc"]] * (inputs["mom_hold"] - out["momentum"])
         assert_rel(rate, expected, 1e-8, "momentum rate")

@@ -74,12 +74,41 @@ def test_report_shows_every_figure_and_outcome(scenario_out, results):
     assert {o.key for o in listed} == set(results)
 
 
-# Sim. B's stability after MC is measured and reported but not reproduced (docs/outcomes.md)
-NOT_REPRODUCED = {"sim_b_completes", "sim_b_tip", "sim_b_decay"}
-REPRODUCED = [key for key in OUTCOME_KEYS if key not in NOT_REPRODUCED]
-
-
-@pytest.mark.parametrize("key", REPRODUCED)
+@pytest.mark.parametrize("key", OUTCOME_KEYS)
 def test_outcome_is_reproduced(results, key):
     outcome = results[key]
     assert outcome.passed, f"{key}: {outcome.paper}\nmeasured: {outcome.measured}"
+
+
+#: Sim. B's outcomes that the printed equations fail: they break down after MC (docs/outcomes.md).
+PRINTED_FAILS = {"sim_b_completes", "sim_b_tip", "sim_b_decay"}
+
+
+@pytest.mark.parametrize("key", sorted(k for k in OUTCOME_KEYS if k.startswith("sim_b_")))
+def test_sim_b_versions_side_by_side(results, key):
+    # the finding stays reproducible: the printed equations hold the momentum but break down
+    # after VS resumes; the automatic switching passes every outcome of Sim. B
+    variants = {scenario: passed for _, scenario, _, passed in results[key].variants}
+    assert variants["jemrms_sfa/sim_b_printed"] == (key not in PRINTED_FAILS)
+    assert variants["jemrms_sfa/sim_b_auto"]
+
+
+def test_printed_sim_b_breaks_down_after_vs_resumes(runs):
+    m = runs["jemrms_sfa/sim_b_printed"].metrics
+    assert m["status"] == "breakdown" and m["t_out"] > 0 and m["t_out"] < m["final_time"] < 20.0
+
+
+def test_automatic_switching_follows_the_margin(runs):
+    # from the definition of the triggers: the entry is decided at the first row whose logged
+    # margin is <= margin_in and acts from the next row; the exit likewise on margin_out
+    from codegen.scenario import load_scenario
+
+    run = runs["jemrms_sfa/sim_b_auto"]
+    p = load_scenario("jemrms_sfa/sim_b_auto").params
+    margin, mode = run["margin"], run["mode"]
+    enter = int(np.flatnonzero(margin <= p["margin_in"])[0])
+    assert run.metrics["t_in"] == pytest.approx(run.t[enter], abs=1e-9)
+    assert (mode[: enter + 1] == 0).all() and mode[enter + 1] != 0
+    leave = enter + int(np.flatnonzero(margin[enter:] >= p["margin_out"])[0])
+    assert run.metrics["t_out"] == pytest.approx(run.t[leave], abs=1e-9)
+    assert (mode[enter + 1: leave + 1] != 0).all() and (mode[leave + 1:] == 0).all()

@@ -156,7 +156,7 @@ def test_scale_aware_measures(model, symbolic, numeric):
     keep = model.mc_task_rows
     for q, _, _ in random_states(model, 32):
         A, J, H = numeric.A(q), numeric.Je(q), numeric.Hbm(q)
-        detA, hadamard, authority, mc_authority = (float(x) for x in symbolic["measures"](q))
+        detA, hadamard, authority, mc_authority, margin, mc_margin = (float(x) for x in symbolic["measures"](q))
         det = np.linalg.det(A) if A.shape[0] == A.shape[1] else np.linalg.det(A @ A.T)
         assert_rel(detA, det, 1e-9, "measures.detA")
         assert_rel(hadamard, det / np.prod(np.linalg.norm(A, axis=1)), 1e-9, "hadamard")
@@ -167,21 +167,48 @@ def test_scale_aware_measures(model, symbolic, numeric):
         P_keep = np.eye(model.n) - np.linalg.pinv(J_keep) @ J_keep
         expected = np.linalg.det(H_mom @ P_keep @ H_mom.T) ** (1 / (2 * len(H_mom)))
         assert_rel(mc_authority, expected, 1e-8, "mc_authority")
+        # the reaction margins from their definition, k / (|H|_F |(H P)^+|_F), by numpy's SVD
+        assert_rel(margin, k / (np.linalg.norm(H) * np.linalg.norm(np.linalg.pinv(H @ P))), 1e-8, "margin")
+        expected = len(H_mom) / (np.linalg.norm(H_mom) * np.linalg.norm(np.linalg.pinv(H_mom @ P_keep)))
+        assert_rel(mc_margin, expected, 1e-8, "mc_margin")
+        assert 0.0 < margin <= 1.0 and 0.0 < mc_margin <= 1.0
+
+
+def _segment_with_sign_change(model, numeric, seed, points, single=False):
+    """A segment between two random postures on which numpy's det A changes sign (once, with
+    ``single``): ``(qa, qb, grid, dets, change indices)``, or ``None`` after 50 tries."""
+    rng = np.random.default_rng(seed)
+    for _ in range(50):
+        (qa, _, _), (qb, _, _) = random_states(model, 2, int(rng.integers(1 << 30)))
+        grid = np.linspace(0.0, 1.0, points)
+        dets = np.array([np.linalg.det(numeric.A(qa + u * (qb - qa))) for u in grid])
+        change = np.flatnonzero(np.sign(dets[:-1]) != np.sign(dets[1:]))
+        if len(change) == 1 or (len(change) and not single):
+            return qa, qb, grid, dets, change
+    return None
+
+
+def test_margin_vanishes_where_det_a_changes_sign(model, symbolic, numeric):
+    # On a segment through a sign change of det A, the reaction margin is smallest at the
+    # crossing: both measure the same rank loss of H_bm P_Je, one with units, one without.
+    if model.m + model.k != model.n:
+        pytest.skip("det(A A^T) is not signed")
+    found = _segment_with_sign_change(model, numeric, seed=5, points=401, single=True)
+    if found is None:
+        pytest.skip("no segment with one sign change found")
+    qa, qb, grid, _, change = found
+    margins = np.array([float(symbolic["measures"](qa + u * (qb - qa))[4]) for u in grid])
+    assert abs(int(np.argmin(margins)) - change[0]) <= 1
+    assert margins.min() <= 0.05 * np.median(margins)
 
 
 def test_det_a_sign_is_right_across_a_sign_change(model, symbolic, numeric):
     # Find a sign change of numpy's det A on a segment between two random postures, then check
     # the generated measure's sign on a fine grid across it.
-    rng = np.random.default_rng(11)
-    for _ in range(50):
-        (qa, _, _), (qb, _, _) = random_states(model, 2, int(rng.integers(1 << 30)))
-        grid = np.linspace(0.0, 1.0, 201)
-        dets = np.array([np.linalg.det(numeric.A(qa + u * (qb - qa))) for u in grid])
-        change = np.flatnonzero(np.sign(dets[:-1]) != np.sign(dets[1:]))
-        if model.m + model.k == model.n and len(change):
-            break
-    else:
+    found = _segment_with_sign_change(model, numeric, seed=11, points=201) if model.m + model.k == model.n else None
+    if found is None:
         pytest.skip("no sign change found (det(A A^T) is not signed)")
+    qa, qb, grid, dets, change = found
     lo, hi = grid[change[0]], grid[change[0] + 1]
     scale = np.abs(dets).max()
     for u in np.linspace(lo - 0.01, hi + 0.01, 101):

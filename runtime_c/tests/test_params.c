@@ -42,14 +42,15 @@ enum {
     K_MODEL, K_DT, K_DURATION, K_REST, K_KP, K_KD, K_KVS, K_KMC, K_INSIDE_MODE, K_ENTER, K_EXIT,
     K_A_MAX, K_D_MAX, K_T_IN, K_T_OUT, K_REPARAMETERIZE, K_REPLAN, K_MAX_DEFLECTION, K_MAX_RATE,
     K_MAX_HOLD_STEPS, K_PLANT_MAX_DEFLECTION, K_PLANT_MAX_RATE, K_INITIAL_DEFLECTION, K_MAX_ENTRIES,
-    NKEYS
+    K_KL, K_SELF_MOTION_DAMPING, K_MARGIN_IN, K_MARGIN_OUT, NKEYS
 };
 
 /* In the order of params.h. */
 static const char *const KEY_NAMES[NKEYS] = {
     "model", "dt", "duration", "rest", "kp", "kd", "kvs", "kmc", "inside_mode", "enter", "exit",
     "a_max", "d_max", "t_in", "t_out", "reparameterize", "replan", "max_deflection", "max_rate",
-    "max_hold_steps", "plant_max_deflection", "plant_max_rate", "initial_deflection", "max_entries"};
+    "max_hold_steps", "plant_max_deflection", "plant_max_rate", "initial_deflection", "max_entries",
+    "kl", "self_motion_damping", "margin_in", "margin_out"};
 
 static char g_value[NKEYS][256];
 
@@ -100,6 +101,10 @@ static void init_valid(void)
     (void)snprintf(g_value[K_PLANT_MAX_RATE], sizeof g_value[0], "50");
     list_text(g_value[K_INITIAL_DEFLECTION], sizeof g_value[0], FBM_NB, defl_at);
     (void)snprintf(g_value[K_MAX_ENTRIES], sizeof g_value[0], "3");
+    (void)snprintf(g_value[K_KL], sizeof g_value[0], "1.5");
+    (void)snprintf(g_value[K_SELF_MOTION_DAMPING], sizeof g_value[0], "after_exit");
+    (void)snprintf(g_value[K_MARGIN_IN], sizeof g_value[0], "0.002");
+    (void)snprintf(g_value[K_MARGIN_OUT], sizeof g_value[0], "0.004");
 }
 
 typedef struct {
@@ -352,6 +357,9 @@ static int values_are_valid(const sil_params_t *p)
     ok = ok && p->ctl.reparameterize == 1 && p->ctl.replan == 1 && p->ctl.max_hold_steps == 5;
     ok = ok && same(p->ctl.max_deflection, 0.2) && same(p->ctl.max_rate, 10.0);
     ok = ok && same(p->plant.max_deflection, 0.5) && same(p->plant.max_rate, 50.0);
+    ok = ok && p->ctl.max_entries == 3 && same(p->ctl.kl, 1.5) &&
+         p->ctl.self_motion_damping == CTL_DAMP_AFTER_EXIT;
+    ok = ok && same(p->ctl.margin_in, 0.002) && same(p->ctl.margin_out, 0.004);
     return ok;
 }
 
@@ -401,6 +409,9 @@ static void test_valid(void)
             {K_REPLAN, "0"}, {K_REPLAN, "-0"}, {K_INSIDE_MODE, "mc"}, {K_EXIT, "never"},
             {K_EXIT, "det_above"}, {K_ENTER, "never"}, {K_ENTER, "det_below"},
             {K_ENTER, "time"}, {K_A_MAX, "1e300"}, {K_PLANT_MAX_DEFLECTION, "0.021"},
+            {K_ENTER, "margin_below"}, {K_EXIT, "margin_above"}, {K_KL, "0"},
+            {K_SELF_MOTION_DAMPING, "never"}, {K_SELF_MOTION_DAMPING, "always"}, {K_MARGIN_OUT, "0.002"},
+            {K_MARGIN_OUT, "1"},
         };
         size_t i;
         for (i = 0u; i < sizeof cases / sizeof cases[0]; ++i) {
@@ -762,10 +773,13 @@ static void test_types(void)
         {K_INSIDE_MODE, "MC", "inside_mode must be one of vs, vs_off, mc; got 'MC'"},
         {K_INSIDE_MODE, "2", "inside_mode must be one of vs, vs_off, mc; got '2'"},
         {K_INSIDE_MODE, "vs_offf", "got 'vs_offf'"},
-        {K_ENTER, "sometimes", "enter must be one of never, base_accel, det_below, time; got 'sometimes'"},
-        {K_ENTER, "det_above", "enter must be one of never, base_accel, det_below, time"},
-        {K_EXIT, "always", "exit must be one of never, det_above, time; got 'always'"},
-        {K_EXIT, "base_accel", "exit must be one of never, det_above, time"},
+        {K_ENTER, "sometimes",
+         "enter must be one of never, base_accel, det_below, time, margin_below; got 'sometimes'"},
+        {K_ENTER, "det_above", "enter must be one of never, base_accel, det_below, time, margin_below"},
+        {K_EXIT, "always", "exit must be one of never, det_above, time, margin_above; got 'always'"},
+        {K_EXIT, "base_accel", "exit must be one of never, det_above, time, margin_above"},
+        {K_SELF_MOTION_DAMPING, "sometimes",
+         "self_motion_damping must be one of never, after_exit, always; got 'sometimes'"},
         {K_KP, "1 2 x 4 5 6", "kp value 3 must be a decimal number"},
     };
     size_t i;
@@ -813,6 +827,10 @@ static void test_ranges(void)
         {K_MAX_HOLD_STEPS, "1000001", "max_hold_steps must be in [0, 1000000]"},
         {K_PLANT_MAX_DEFLECTION, "0", "plant_max_deflection must be > 0"},
         {K_PLANT_MAX_RATE, "-50", "plant_max_rate must be > 0"},
+        {K_KL, "-0.5", "kl must be >= 0 (1/s)"},
+        {K_MARGIN_IN, "0", "margin_in must be in (0, 1]"},
+        {K_MARGIN_IN, "1.5", "margin_in must be in (0, 1]"},
+        {K_MARGIN_OUT, "1.01", "margin_out must be in [margin_in, 1]"},
     };
     size_t i;
     char name[160];
@@ -858,6 +876,14 @@ static void test_ranges(void)
         (void)expect_fail("out of range: t_out < t_in", g_text, len, "t_out must be > t_in");
         len = with_value(g_text, sizeof g_text, K_T_OUT, "-5");
         (void)expect_fail("out of range: t_out negative", g_text, len, "t_out must be > t_in");
+    }
+    /* Cross-key: margin_out >= margin_in (0.002 in the valid file). */
+    {
+        size_t len = with_value(g_text, sizeof g_text, K_MARGIN_OUT, "0.0019");
+        (void)snprintf(want, sizeof want, "line %lu: margin_out must be >= margin_in ('0.002' at line %lu); "
+                       "got '0.0019'", (unsigned long)line_of(g_text, len, "margin_out", 1),
+                       (unsigned long)line_of(g_text, len, "margin_in", 1));
+        (void)expect_fail("out of range: margin_out < margin_in", g_text, len, want);
     }
     /* Cross-key: |initial_deflection| < plant_max_deflection (0.5 in the valid file). */
     {

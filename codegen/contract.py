@@ -1,0 +1,103 @@
+"""The interface between the generated laws, the Python tools and the C runtime, in one place.
+
+Every layout the two languages share is defined here and nowhere else: the generator writes it
+into ``<model>_model.h`` (offsets and sizes as macros) and into the manifest, the C runtime reads
+the macros, and the Python side (the laws, the references, the analysis, the tests) reads these
+functions.
+"""
+
+from __future__ import annotations
+
+#: The control modes, in the order of the runtime's ``ctl_mode_t`` and of the log's ``mode``
+#: column.
+MODES = ("vs", "vs_off", "mc")
+
+#: The reference of one step, world frame: the desired tip position, rotation (column-major),
+#: twist ``[v; w]`` and its derivative.
+REF_LAYOUT = (("p_d", 3), ("R_d", 9), ("V_d", 6), ("Vdot_d", 6))
+
+#: When the self-motion damping ``K_L`` of the VS law acts (the runtime's ``ctl_damping_t``).
+SELF_MOTION_DAMPING = ("never", "after_exit", "always")
+
+
+def _offsets(layout):
+    out, start = {}, 0
+    for name, size in layout:
+        out[name] = slice(start, start + size)
+        start += size
+    return out
+
+
+def size(layout):
+    """Total length of a layout."""
+    return sum(s for _, s in layout)
+
+
+REF_SIZE = size(REF_LAYOUT)
+REF = _offsets(REF_LAYOUT)
+
+
+def gain_layout(model):
+    """The laws' ``gains`` input: ``K_p`` (6) and ``K_d`` (6) over the twist components ``[v; w]``
+    (rows outside the task are ignored), ``K_vs`` (k), ``K_mc`` (k_mom), all diagonal, and the
+    self-motion damping ``K_L`` (1, 1/s) of the VS law."""
+    return (("kp", 6), ("kd", 6), ("kvs", model.k), ("kmc", model.control.momentum_rows(model.k)),
+            ("kl", 1))
+
+
+def gain_slices(model):
+    """``{name: slice}`` of :func:`gain_layout` in the ``gains`` vector."""
+    return _offsets(gain_layout(model))
+
+
+def pack_gains(model, **values):
+    """The ``gains`` vector from named parts of :func:`gain_layout` (a part not given is zero)."""
+    import numpy as np
+
+    unknown = set(values) - {name for name, _ in gain_layout(model)}
+    if unknown:
+        raise ValueError(f"unknown gains {sorted(unknown)}; expected {[n for n, _ in gain_layout(model)]}")
+    parts = []
+    for name, n in gain_layout(model):
+        part = np.broadcast_to(np.asarray(values.get(name, 0.0), float), (n,))
+        parts.append(part)
+    return np.concatenate(parts)
+
+
+def input_layout(model):
+    """Names and sizes of the control laws' inputs, in order."""
+    k, k_mom = model.k, model.control.momentum_rows(model.k)
+    return (("q_all", model.nv), ("v_all", model.nv), ("ref", REF_SIZE), ("mom_hold", k_mom),
+            ("gains", size(gain_layout(model))), ("vdot_b_meas", k))
+
+
+def output_layout(model):
+    """Names and sizes of the control laws' outputs, in order."""
+    return (("tau", model.n), ("qddot_r", model.n), ("vdot_b", model.k), ("detA", 1),
+            ("margin", 1), ("momentum", model.control.momentum_rows(model.k)))
+
+
+def c_macros(model):
+    """The layouts as C macros for ``<model>_model.h`` (``FBM_GAIN_KP``, ..., ``FBM_NGAIN``,
+    ``FBM_REF_P_D``, ..., ``FBM_NREF``, ``FBM_LAW_N_IN``, ``FBM_LAW_IN_<NAME>``, ...)."""
+    lines = []
+    for prefix, layout in (("GAIN", gain_layout(model)), ("REF", REF_LAYOUT)):
+        for name, sl in _offsets(layout).items():
+            lines.append(f"#define FBM_{prefix}_{name.upper()} {sl.start} /* {sl.stop - sl.start} entries */")
+    lines.append(f"#define FBM_NGAIN {size(gain_layout(model))}")
+    lines.append(f"#define FBM_NREF {REF_SIZE}")
+    for kind, layout in (("IN", input_layout(model)), ("OUT", output_layout(model))):
+        lines.append(f"#define FBM_LAW_N_{kind} {len(layout)}")
+        for i, (name, n) in enumerate(layout):
+            lines.append(f"#define FBM_LAW_{kind}_{name.upper()} {i} /* size {n} */")
+        sizes = [n for _, n in layout]
+        offsets = [sum(sizes[:i]) for i in range(len(sizes))]
+        lines.append(f"#define FBM_LAW_{kind}_SIZES {{{', '.join(map(str, sizes))}}}")
+        lines.append(f"#define FBM_LAW_{kind}_OFFSETS {{{', '.join(map(str, offsets))}}}")
+        lines.append(f"#define FBM_LAW_{kind}_TOTAL {sum(sizes)}")
+    for i, name in enumerate(MODES):
+        lines.append(f"#define FBM_MODE_{name.upper()} {i}")
+    lines.append(f"#define FBM_N_MODES {len(MODES)}")
+    for i, name in enumerate(SELF_MOTION_DAMPING):
+        lines.append(f"#define FBM_DAMPING_{name.upper()} {i}")
+    return lines
