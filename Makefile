@@ -48,10 +48,10 @@ help:
 	@echo "make runtime   libraries of the generated code, the C runtime and fbm_sil into build/"
 	@echo "make sim SCENARIO=<model>/<name>   run one scenario, logs in out/<model>/"
 	@echo "make test      everything above, then the test suite"
-	@echo "make simulate  the paper's six scenarios (logs in out/)"
+	@echo "make simulate  the paper's six scenarios and the other two versions of Sim. B (logs in out/)"
 	@echo "make analyze   linearised stability analysis along those runs (out/analysis/)"
 	@echo "make report    figures and out/report.html from those logs"
-	@echo "make demo      set-up, generation, build, the six runs, figures, report (default target)"
+	@echo "make demo      set-up, generation, build, the runs, analysis, figures, report (default target)"
 
 setup: $(SETUP_STAMP) $(BRIDGE)
 
@@ -117,7 +117,7 @@ simulate: $(PAPER_LOGS)
 
 # Linearised stability analysis along the logged runs of both models (out/analysis/).
 analyze: $(PAPER_LOGS)
-	@echo "== analyze: poles, damping, Bode, switching LMI along the six runs"
+	@echo "== analyze: poles, damping, Bode, switching LMI, self-motion along the runs"
 	$(FBM) analyze $(PAPER_SCENARIOS)
 
 report: $(PAPER_LOGS)

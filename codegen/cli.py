@@ -98,7 +98,7 @@ def build_parser():
     p.set_defaults(run=_cmd_path_scan)
 
     p = sub.add_parser("run-scan",
-                       help="det A, the scale-aware measures and the MC authority along a logged run")
+                       help="det A, the scale-aware measures, the reaction margins and the self-motion along a logged run")
     p.add_argument("scenario", metavar="SCENARIO", help="<model>/<name>, run before by `fbm simulate`")
     p.add_argument("--every", type=_positive_seconds, default=1.0, help="seconds between rows (default: 1)")
     p.set_defaults(run=_cmd_run_scan)
@@ -108,7 +108,7 @@ def build_parser():
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(run=_cmd_simulate)
 
-    p = sub.add_parser("report", help="figures and out/report.html from the logs of the six scenarios")
+    p = sub.add_parser("report", help="figures and out/report.html from the logs of the paper's scenarios and the versions of Sim. B")
     p.set_defaults(run=_cmd_report)
 
     from .analysis import add_parser as add_analyze

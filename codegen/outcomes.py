@@ -1,4 +1,5 @@
-"""The paper's six simulations as measured outcomes: each check reads the logs of the runs.
+"""The paper's six simulations as measured outcomes (and the versions of Sim. B beside them): each
+check reads the logs of the runs.
 
 The measures (also in docs/outcomes.md):
 

@@ -57,6 +57,12 @@ def test_run_scan_follows_the_log_and_agrees_with_numpy(scenario_out):
         H_mom = reference.momentum_map(q)           # eq. 38: the whole tip is kept in MC
         mc_authority = np.linalg.det(H_mom @ P @ H_mom.T) ** (1.0 / (2 * len(H_mom)))
         assert r["mc_authority"] == pytest.approx(mc_authority, rel=1e-8)
+        margin = model.k / (np.linalg.norm(A[6:]) * np.linalg.norm(np.linalg.pinv(A[6:] @ P)))
+        assert r["margin"] == pytest.approx(margin, rel=1e-8)
+        # the self-motion: the part of the logged joint rate in the null space of J_e
+        qdot = run.stack("v")[i, model.k:]
+        assert r["self_speed"] == pytest.approx(np.linalg.norm(P @ qdot), rel=1e-8, abs=1e-12)
+        assert 0.0 <= r["self_share"] <= 1.0 + 1e-12
     assert "| t (s) | mode |" in format_run_table(rows)
 
 
