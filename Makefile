@@ -29,7 +29,9 @@ CTEST_CFLAGS := $(filter-out -O2,$(RUNTIME_CFLAGS)) -O1 -g \
 	-fsanitize=address,undefined,float-divide-by-zero -fno-sanitize-recover=all
 CTESTS := test_ctl test_params
 
-GEN_SOURCES := $(wildcard codegen/*.py) codegen/bridge/pin_casadi_bridge.cpp
+# What generation runs: a change here reruns `fbm generate`, which leaves the files alone when
+# the C it makes is the same (their digests cover the model's inputs and the C, not these).
+GEN_SOURCES := $(wildcard codegen/*.py codegen/derive/*.py codegen/emit/*.py) codegen/derive/bridge/pin_casadi_bridge.cpp
 SHARED_LIBS := $(foreach m,$(MODELS),build/$(m)/lib$(m).so)
 STATIC_LIBS := $(foreach m,$(MODELS),build/$(m)/lib$(m).a)
 SIL_EXES := $(foreach m,$(MODELS),build/$(m)/fbm_sil)
@@ -62,7 +64,7 @@ $(SETUP_STAMP): pyproject.toml
 	$(PY) -m pip install --quiet -e '.[test]'
 	touch $@
 
-$(BRIDGE): codegen/bridge/pin_casadi_bridge.cpp codegen/bridge.py $(SETUP_STAMP)
+$(BRIDGE): codegen/derive/bridge/pin_casadi_bridge.cpp codegen/derive/bridge.py $(SETUP_STAMP)
 	@echo "== setup: building the Pinocchio-CasADi bridge (about 2 minutes, 4 GB)"
 	$(FBM) build-bridge
 

@@ -1,5 +1,5 @@
 // The Pinocchio baseline of the benchmark: the terms, the forward dynamics, one RK4 step and the
-// three control laws of codegen/control.py written with Pinocchio's numeric C++ API and
+// three control laws of codegen/derive/control.py written with Pinocchio's numeric C++ API and
 // fixed-size Eigen (a Data created once, nothing allocated per call). Compiled per model: the
 // dimensions come from the generated <model>_model.h (FBM_NV, FBM_NB, FBM_NA, FBM_NT, FBM_NMOM).
 #ifndef BENCH_BASELINE_HPP

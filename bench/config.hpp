@@ -1,6 +1,6 @@
 // The benchmark's description of one model, written by bench/run.py (one `key value...` line
 // each) and read by the harness: what the Pinocchio baseline needs to compute the same law as
-// codegen/control.py, and where the inputs are.
+// codegen/derive/control.py, and where the inputs are.
 #ifndef BENCH_CONFIG_HPP
 #define BENCH_CONFIG_HPP
 

@@ -3,7 +3,7 @@
 usage: python bench/flags.py {pinocchio-cflags|casadi-cflags|mujoco-cflags|libs|mujoco-status}
 
 The include paths, compile definitions and libraries are those of the Pinocchio-CasADi bridge
-(``codegen/bridge.py``), so the harness compiles against exactly the same pin, casadi and cmeel
+(``codegen/derive/bridge.py``), so the harness compiles against exactly the same pin, casadi and cmeel
 wheels. MuJoCo is optional: its flags are empty when the ``mujoco-core`` wheel is not installed.
 """
 
@@ -13,7 +13,7 @@ import sys
 import sysconfig
 from pathlib import Path
 
-from codegen.bridge import PINOCCHIO_DEFINITIONS, _prefixes
+from codegen.derive.bridge import PINOCCHIO_DEFINITIONS, _prefixes
 
 
 def mujoco_paths():

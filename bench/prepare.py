@@ -9,11 +9,11 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from codegen.bridge import pinocchio_functions
+from codegen.derive.bridge import pinocchio_functions
 from codegen.contract import MODES, input_layout, pack_gains
-from codegen.control import derive_control
+from codegen.derive.control import derive_control
 from codegen.model import TWIST_COMPONENTS, load_model
-from codegen.reference import ReferenceController
+from codegen.reference.controller import ReferenceController
 from codegen.scenario import load_scenario, render_params
 
 #: The scenario whose parameters drive the closed loop, per model (the first of the paper's).

@@ -36,7 +36,7 @@ sys.path.insert(0, str(REPO / "bench"))
 from prepare import LOOP_SCENARIO, prepare  # noqa: E402
 
 from codegen.contract import MODES, output_layout  # noqa: E402
-from codegen.reference import ReferenceController  # noqa: E402
+from codegen.reference.controller import ReferenceController  # noqa: E402
 
 MODELS = ("planar3", "jemrms_sfa")
 VARIANTS = ("shipped", "tuned")
@@ -249,7 +249,7 @@ def pipeline_cost(model_name, compile_flags):
         rest = rest[:m.start()] + f"damping = [{', '.join(repr(v) for v in values)}]" + rest[m.end():]
         toml.write_text(head + sep + rest)
         dest = Path(tmp) / "generated"
-        code = ("import sys; from codegen.generate import generate; "
+        code = ("import sys; from codegen.emit.generate import generate; "
                 "generate(sys.argv[1], destination=sys.argv[2])")
         t0 = time.perf_counter()
         proc = subprocess.run([sys.executable, "-c", code, str(toml), str(dest)], capture_output=True,

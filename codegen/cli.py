@@ -12,7 +12,7 @@ OUT_ANALYSIS = OUT_DIR / "analysis" / "analysis.html"
 
 
 def _cmd_build_bridge(args):
-    from .bridge import build_bridge
+    from .derive.bridge import build_bridge
 
     print("building the Pinocchio-CasADi bridge (about 2 minutes, 4 GB of memory)...", flush=True)
     build_bridge()
@@ -20,7 +20,7 @@ def _cmd_build_bridge(args):
 
 
 def _cmd_generate(args):
-    from .generate import generate
+    from .emit.generate import generate
     from .paths import relative
 
     for name in args.models:
@@ -29,7 +29,7 @@ def _cmd_generate(args):
 
 
 def _cmd_path_scan(args):
-    from .pathscan import format_table, scan_path
+    from .sim.scan import format_table, scan_path
 
     rows = scan_path(args.model, samples=args.samples)
     print(format_table(rows))
@@ -46,14 +46,14 @@ def _positive_seconds(text):
 
 
 def _cmd_run_scan(args):
-    from .pathscan import format_run_table, scan_run
+    from .sim.scan import format_run_table, scan_run
 
     print(format_run_table(scan_run(args.scenario, every=args.every)))
 
 
 def _cmd_simulate(args):
     from .scenario import list_scenarios
-    from .simulate import run_scenario, summary_table
+    from .sim.simulate import run_scenario, summary_table
 
     refs = []
     for ref in args.scenarios:
@@ -66,7 +66,7 @@ def _cmd_simulate(args):
 
 def _cmd_report(args):
     from .paths import relative
-    from .report import write_report
+    from .paper.report import write_report
 
     path, results = write_report(analysis=OUT_ANALYSIS)
     width = max(len(o.key) for o in results)

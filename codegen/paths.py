@@ -7,7 +7,7 @@ MODELS_DIR = REPO_ROOT / "models"
 GENERATED_DIR = REPO_ROOT / "generated"
 BUILD_DIR = REPO_ROOT / "build"
 OUT_DIR = REPO_ROOT / "out"
-BRIDGE_SOURCE = REPO_ROOT / "codegen" / "bridge" / "pin_casadi_bridge.cpp"
+BRIDGE_SOURCE = REPO_ROOT / "codegen" / "derive" / "bridge" / "pin_casadi_bridge.cpp"
 BRIDGE_EXE = BUILD_DIR / "bridge" / "pin_casadi_bridge"
 
 

@@ -59,7 +59,7 @@ int genfn_call(const genfn_t *fn, genfn_work_mem_t *mem, const double *const *in
         return -1;
     }
     for (i = 0; i < n_in; ++i) {
-        if (in[i] == NULL) { /* the generated code reads every input (codegen/generate.py) */
+        if (in[i] == NULL) { /* the generated code reads every input (codegen/emit/generate.py) */
             return -1;
         }
         mem->arg[i] = in[i];

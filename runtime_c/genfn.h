@@ -64,7 +64,7 @@ genfn_status_t genfn_check_layout(const genfn_t *fn, int n_in, const int *in_siz
                                   const int *out_sizes);
 
 /* Evaluate fn: inputs and outputs as arrays of pointers (n_in and n_out entries; n_in is
- * every input of fn, none null: the generated code reads every input, codegen/generate.py).
+ * every input of fn, none null: the generated code reads every input, codegen/emit/generate.py).
  * Returns the generated function's own return value (0 on success), -1 for a null input. */
 int genfn_call(const genfn_t *fn, genfn_work_mem_t *mem, const double *const *in, int n_in,
                double *const *out, int n_out);

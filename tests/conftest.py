@@ -7,14 +7,14 @@ import pinocchio as pin
 import pytest
 
 import fixture_models
-from codegen.bridge import pinocchio_functions
-from codegen.compiled import load_compiled
+from codegen.derive.bridge import pinocchio_functions
+from codegen.emit.compiled import load_compiled
 from codegen.contract import input_layout, pack_gains
-from codegen.control import derive_control
-from codegen.generate import generate
+from codegen.derive.control import derive_control
+from codegen.emit.generate import generate
 from codegen.model import load_model
 from codegen.paths import REPO_ROOT, generated_dir
-from codegen.symbolic import derive
+from codegen.derive.symbolic import derive
 
 SHIPPED_MODELS = ["planar3", "jemrms_sfa"]
 #: Every model the generic tests run on: the shipped ones and a fixture kept outside models/.
@@ -50,7 +50,7 @@ def random_states(model, count=N_STATES, seed=0):
 def scenario_out(tmp_path_factory):
     """Every shipped scenario run once by the C runtime; the folder of their logs."""
     from codegen.scenario import list_scenarios
-    from codegen.simulate import run_scenario
+    from codegen.sim.simulate import run_scenario
 
     out = tmp_path_factory.mktemp("out")
     for name in SHIPPED_MODELS:

@@ -1,8 +1,8 @@
-"""The linearised stability analysis (codegen/analysis.py) and the switching LMIs (codegen/lmi.py).
+"""The linearised stability analysis (codegen/analysis/) and the switching LMIs (codegen/analysis/lmi.py).
 
 The linearisation is checked against the paper's closed loops (eqs. 18, 23, 24) at rest and
 against central differences of an independent nonlinear model (numpy/Pinocchio controller of
-codegen/reference.py with Pinocchio's ABA); python-control against numpy/scipy; the LMI against
+codegen/reference/controller.py with Pinocchio's ABA); python-control against numpy/scipy; the LMI against
 systems whose answer is known.
 """
 
@@ -19,13 +19,13 @@ import scipy.linalg as sla
 import scipy.signal
 from scipy.optimize import linear_sum_assignment
 
-from codegen import lmi
+from codegen.analysis import lmi
 from codegen.analysis import (ClosedLoop, add_parser, analyze, closed_loop, modal_analysis,
                               references, write_index)
 from codegen.contract import gain_slices, pack_gains
 from codegen.model import load_model
-from codegen.reference import ReferenceController
-from codegen.reference_sim import ReferenceLoop
+from codegen.reference.controller import ReferenceController
+from codegen.reference.loop import ReferenceLoop
 from codegen.scenario import load_scenario
 
 GAIN_SCENARIO = {"planar3": "planar3/slow_vs", "jemrms_sfa": "jemrms_sfa/sim_b"}
@@ -150,7 +150,7 @@ def test_vs_gain_adds_exactly_to_the_base_damping(planar):
 
 # -- against finite differences of an independent nonlinear model ------------------------------
 def _independent_xdot(model, ctrl, data, mode, x, ref, mom, gains, u, w):
-    """The nonlinear closed loop from codegen/reference.py's numpy controller and Pinocchio's ABA."""
+    """The nonlinear closed loop from codegen/reference/controller.py's numpy controller and Pinocchio's ABA."""
     k, nv = model.k, model.nv
     q, v = x[:nv], x[nv:]
     r = ref.copy()

@@ -10,7 +10,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-import codegen.bridge as bridge
+import codegen.derive.bridge as bridge
 from codegen.errors import BridgeError
 from codegen.paths import BRIDGE_EXE, model_dir
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from codegen.contract import MODES, gain_slices, output_layout
-from codegen.reference import ReferenceController
+from codegen.reference.controller import ReferenceController
 
 from conftest import assert_rel, random_control_inputs
 

@@ -1,4 +1,4 @@
-"""The node-merging pass (codegen/equivalence.py): what it merges, what it must not, and that the
+"""The node-merging pass (codegen/derive/equivalence.py): what it merges, what it must not, and that the
 rebuilt model functions compute what the unmerged ones do."""
 
 from __future__ import annotations
@@ -7,11 +7,11 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from codegen import equivalence
-from codegen.bridge import pinocchio_functions
-from codegen.control import derive_control
-from codegen.equivalence import merge_equivalent
-from codegen.symbolic import derive
+from codegen.derive import equivalence
+from codegen.derive.bridge import pinocchio_functions
+from codegen.derive.control import derive_control
+from codegen.derive.equivalence import merge_equivalent
+from codegen.derive.symbolic import derive
 
 from conftest import random_control_inputs
 

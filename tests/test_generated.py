@@ -8,8 +8,8 @@ import re
 import numpy as np
 import pytest
 
-from codegen.compiled import load_manifest
-from codegen.generate import generate
+from codegen.emit.compiled import load_manifest
+from codegen.emit.generate import generate
 from codegen.paths import REPO_ROOT
 
 from conftest import assert_rel, random_control_inputs

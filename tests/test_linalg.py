@@ -6,7 +6,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from codegen.linalg import gram_det, signed_det
+from codegen.derive.linalg import gram_det, signed_det
 
 
 def _det_function(n):

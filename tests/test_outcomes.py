@@ -8,9 +8,9 @@ import matplotlib
 import numpy as np
 import pytest
 
-from codegen import figures, outcomes
+from codegen.paper import figures, outcomes
 from codegen.logs import load_run
-from codegen.report import COMPARISONS, SCENARIOS, write_report
+from codegen.paper.report import COMPARISONS, SCENARIOS, write_report
 
 OUTCOME_KEYS = ["slow_deflection", "slow_crossing", "fast_deflection", "fast_tracking", "fast_smoothness",
                 "fast_completes", "sim_a_breakdown", "sim_b_completes", "sim_b_momentum", "sim_b_tip",

@@ -7,8 +7,8 @@ import pytest
 
 from codegen.model import load_model
 from codegen.logs import load_run
-from codegen.pathscan import format_run_table, format_table, scan_path, scan_run
-from codegen.reference import ReferenceController
+from codegen.sim.scan import format_run_table, format_table, scan_path, scan_run
+from codegen.reference.controller import ReferenceController
 from conftest import NumericReference
 
 

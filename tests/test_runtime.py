@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from codegen.paths import BUILD_DIR
-from codegen.reference import ReferenceController
-from codegen.reference_sim import ReferenceLoop
+from codegen.reference.controller import ReferenceController
+from codegen.reference.loop import ReferenceLoop
 from codegen.scenario import list_scenarios, load_scenario
 
 from conftest import SHIPPED_MODELS

@@ -7,7 +7,7 @@ import importlib.util
 
 import numpy as np
 
-from codegen.compiled import load_compiled
+from codegen.emit.compiled import load_compiled
 from codegen.contract import gain_slices
 from codegen.paths import REPO_ROOT
 from codegen.scenario import load_scenario

@@ -6,7 +6,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from codegen.reference import ReferenceController
+from codegen.reference.controller import ReferenceController
 from conftest import assert_rel, random_states
 
 RTOL = 1e-12

@@ -23,9 +23,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from codegen.compiled import load_compiled  # noqa: E402
+from codegen.emit.compiled import load_compiled  # noqa: E402
 from codegen.contract import gain_slices  # noqa: E402
-from codegen.reference_sim import rk4_step  # noqa: E402
+from codegen.reference.loop import rk4_step  # noqa: E402
 from codegen.scenario import load_scenario  # noqa: E402
 
 DT = 1e-3

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import casadi as ca
 
-from .errors import BridgeError
-from .paths import REPO_ROOT, generated_dir
+from ..errors import BridgeError
+from ..paths import REPO_ROOT, generated_dir
 
 
 def load_manifest(name, folder=None):

@@ -49,7 +49,7 @@ import casadi as ca
 import numpy as np
 
 from .equivalence import sx_function
-from .contract import MODES, REF, gain_slices, input_layout, output_layout
+from ..contract import MODES, REF, gain_slices, input_layout, output_layout
 from .linalg import MinNormSolver, cofactor_null_vector, frobenius_margin, signed_det, solve_square
 from .symbolic import momentum_matrix
 

@@ -8,8 +8,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first)
 import numpy as np  # noqa: E402
 
-from .compiled import load_compiled  # noqa: E402
-from .model import load_model  # noqa: E402
+from ..emit.compiled import load_compiled  # noqa: E402
+from ..model import load_model  # noqa: E402
 
 _STYLES = ({"color": "tab:red", "ls": "-"}, {"color": "tab:blue", "ls": "--"},
            {"color": "tab:green", "ls": ":"})

@@ -2,7 +2,7 @@
 
 The closed loop of a mode is the plant of eq. 1 (the generated forward dynamics ``fd``: ABA with
 the base springs and dampers and ``D_m``) driven by that mode's control law
-(``codegen/control.py``). With the state ``x = [q_all; v_all]``:
+(``codegen/derive/control.py``). With the state ``x = [q_all; v_all]``:
 
     xdot = [v; fd(q, v, tau(q, v, ref + S u, mom_hold, gains, vdot_b)) + M(q)^-1 [w; 0]]
 
@@ -44,9 +44,9 @@ import numpy as np
 import scipy.linalg as sla
 
 from . import lmi
-from .contract import MODES, REF_SIZE, gain_slices, input_layout
-from .control import derive_control
-from .paths import OUT_DIR
+from ..contract import MODES, REF_SIZE, gain_slices, input_layout
+from ..derive.control import derive_control
+from ..paths import OUT_DIR
 
 #: Default number of points frozen along a run (more are added near the switchings and |det A|'s
 #: minimum).
@@ -73,12 +73,12 @@ class ClosedLoop:
     ----------
     model : RobotModel
     pin_functions : dict, optional
-        The bridge's functions (:func:`codegen.bridge.pinocchio_functions`); run when omitted.
+        The bridge's functions (:func:`codegen.derive.bridge.pinocchio_functions`); run when omitted.
     """
 
     def __init__(self, model, pin_functions=None):
-        from .bridge import pinocchio_functions
-        from .symbolic import derive
+        from ..derive.bridge import pinocchio_functions
+        from ..derive.symbolic import derive
 
         self.model = model
         pf = pin_functions if pin_functions is not None else pinocchio_functions(model)
@@ -317,7 +317,7 @@ class OperatingPoint:
 
 
 def _quintic(t0, T, s0=0.0, v0=0.0, a0=0.0):
-    from .reference_sim import Quintic
+    from ..reference.loop import Quintic
 
     return Quintic(t0, T, s0, v0, a0)
 
@@ -683,7 +683,7 @@ def analyze(ref, out_dir=OUT_DIR, *, log_dir=None, points=DEFAULT_POINTS, bode_t
     zeta_min : float
         Damping ratio below which a base mode is reported as poorly damped.
     simulate : bool
-        Run the scenario first (:func:`codegen.simulate.run_scenario`, logs into ``log_dir``).
+        Run the scenario first (:func:`codegen.sim.simulate.run_scenario`, logs into ``log_dir``).
     figures : bool
         Draw the figures (PNG and SVG).
     rates : str
@@ -696,15 +696,15 @@ def analyze(ref, out_dir=OUT_DIR, *, log_dir=None, points=DEFAULT_POINTS, bode_t
     dict
         The JSON written (also ``json_file``).
     """
-    from .logs import load_run
-    from .scenario import load_scenario
+    from ..logs import load_run
+    from ..scenario import load_scenario
 
     started = time.perf_counter()
     out_dir = Path(out_dir)
     log_dir = Path(log_dir) if log_dir is not None else out_dir
     scenario = load_scenario(ref)
     if simulate:
-        from .simulate import run_scenario
+        from ..sim.simulate import run_scenario
 
         run_scenario(scenario.ref, out_dir=log_dir, progress=False)
     run = load_run(scenario.ref, log_dir)
@@ -1046,7 +1046,7 @@ def write_index(results, out_dir=OUT_DIR):
             f"<style>{css}</style></head><body>",
             "<h1>Linearised stability of the closed loop along the runs</h1>",
             "<p>Each point freezes the exact linearisation of the plant (eq. 1) with the control law of a "
-            "mode, the reference and the held momentum at their values there (<code>codegen/analysis.py</code>). "
+            "mode, the reference and the held momentum at their values there (<code>codegen/analysis/</code>). "
             "Base modes are the poles where the flexible coordinates take part most; 'self' poles belong to "
             "the self-motion of the redundancy. The switching table is the common quadratic Lyapunov LMI "
             "of the two modes at the switch (Clarabel). What this proves and what it does not: "
@@ -1095,8 +1095,8 @@ def _print_summary(result):
 def _cmd_analyze(args):
     import sys
 
-    from .paths import REPO_ROOT, relative
-    from .scenario import list_scenarios
+    from ..paths import REPO_ROOT, relative
+    from ..scenario import list_scenarios
 
     def show(path):
         path = Path(path).resolve()

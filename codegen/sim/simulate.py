@@ -6,9 +6,9 @@ import json
 import subprocess
 import sys
 
-from .errors import BridgeError
-from .paths import BUILD_DIR, OUT_DIR, relative
-from .scenario import load_scenario, render_params
+from ..errors import BridgeError
+from ..paths import BUILD_DIR, OUT_DIR, relative
+from ..scenario import load_scenario, render_params
 
 
 def sil_executable(model_name):

@@ -22,7 +22,7 @@ Conventions (they are also written into every manifest):
   It goes to zero where MC loses the momentum it holds (a rank loss of ``A_mc``, the MC law's own
   singularity), which ``det A`` does not see.  ``margin`` is the reaction margin the laws output
   and the supervisor can switch on, ``k / (|H_bm|_F |(H_bm P_Je)^+|_F)`` in [0, 1]
-  (:func:`codegen.linalg.frobenius_margin`): dimensionless, unchanged by the units of the tip
+  (:func:`codegen.derive.linalg.frobenius_margin`): dimensionless, unchanged by the units of the tip
   rows and of ``H_bm`` (``P_Je`` depends on the row space of ``J_e`` only); ``mc_margin`` the
   same for ``H_mom`` and the kept tip rows.
 * ``H_mom`` (:func:`momentum_matrix`) maps ``qdot`` to the momentum MC holds: ``H_bm`` itself, or
@@ -86,7 +86,7 @@ def derive(model, pin_functions):
     model : RobotModel
         A validated model.
     pin_functions : dict of str to casadi.Function
-        The bridge's functions (:func:`codegen.bridge.pinocchio_functions`).
+        The bridge's functions (:func:`codegen.derive.bridge.pinocchio_functions`).
 
     Returns
     -------

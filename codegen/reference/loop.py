@@ -7,8 +7,8 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .contract import MODES as MODE_NAMES
-from .reference import ReferenceController
+from ..contract import MODES as MODE_NAMES
+from .controller import ReferenceController
 
 MODES = {name: i for i, name in enumerate(MODE_NAMES)}
 

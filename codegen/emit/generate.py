@@ -1,14 +1,22 @@
 """Generate C for a model: model file -> validated model -> CasADi functions -> manifest -> C.
 
-Everything is written to a temporary folder first and moved into ``generated/<model>/`` only
-when complete, so a failed run leaves the previous output intact.  Nothing written depends on
-the time or on where the repository is: the same inputs give byte-identical files.
+Everything is written to a temporary folder first and swapped into ``generated/<model>/`` as a
+whole when complete (:mod:`codegen.emit.atomic`), under a lock, so a failed, killed or concurrent
+run leaves the previous output whole.  Nothing written depends on the time or on where the
+repository is: the same inputs give byte-identical files, and a run that would write the same
+bytes leaves the files alone (it only touches the manifest, Make's stamp).
+
+Two digests tie the files to what made them: the input hash (the model file, the URDF and the
+tool versions: what the user changes) and the code digest (the generated C and its header:
+what the generator made of them). A change of the generator's sources that does not change the C
+changes neither.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+import os
 import re
 import shutil
 import tempfile
@@ -17,26 +25,22 @@ from pathlib import Path
 import casadi as ca
 import pinocchio as pin
 
-from . import __version__
-from .bridge import pinocchio_functions
-from .control import __doc__ as CONTROL_CONVENTIONS
-from .contract import c_macros, input_layout, output_layout
-from .control import derive_control
-from .model import load_model
-from .paths import BRIDGE_SOURCE, REPO_ROOT, generated_dir, library_path, relative
-from .symbolic import __doc__ as CONVENTIONS
-from .symbolic import derive
+from .. import __version__
+from ..contract import c_macros, input_layout, output_layout
+from ..derive.bridge import pinocchio_functions
+from ..derive.control import __doc__ as CONTROL_CONVENTIONS
+from ..derive.control import derive_control
+from ..derive.symbolic import __doc__ as CONVENTIONS
+from ..derive.symbolic import derive
+from ..model import load_model
+from ..paths import generated_dir, library_path, relative
+from .atomic import exclusive, recover_tree, replace_tree, same_tree
 
-#: The sources whose content decides what is generated (part of the input hash).
-GENERATOR_SOURCES = ("codegen/generate.py", "codegen/symbolic.py", "codegen/control.py",
-                     "codegen/contract.py",
-                     "codegen/linalg.py", "codegen/equivalence.py", "codegen/model.py",
-                     "codegen/bridge.py", relative(BRIDGE_SOURCE))
 _CODEGEN_OPTIONS = {"with_header": True}
 
 
 def input_hash(model):
-    """SHA-256 of everything that decides the generated files of ``model``.
+    """SHA-256 of the model's own inputs: what a user changes to get other code.
 
     Parameters
     ----------
@@ -45,15 +49,22 @@ def input_hash(model):
     Returns
     -------
     str
-        ``"sha256:<hex>"`` over the model file, the URDF, the generator's sources and the
-        CasADi and Pinocchio versions.
+        ``"sha256:<hex>"`` over the model file and the URDF (names and bytes) and the CasADi,
+        Pinocchio and codegen versions.  The runtime's SIL executable carries it
+        (``FBM_INPUT_HASH``), so a build older than its model file is refused.
     """
     h = hashlib.sha256()
-    files = [model.model_file, model.urdf] + [REPO_ROOT / s for s in GENERATOR_SOURCES]
-    for path in files:
+    for path in (model.model_file, model.urdf):
         h.update(relative(path).encode() + b"\0" + Path(path).read_bytes() + b"\0")
-    h.update(f"casadi {ca.__version__} pinocchio {pin.__version__}".encode())
+    h.update(f"casadi {ca.__version__} pinocchio {pin.__version__} codegen {__version__}".encode())
     return "sha256:" + h.hexdigest()
+
+
+def code_digest(source, header):
+    """SHA-256 of the generated C and its header (the text, banner included): what the
+    generator made; written into ``<model>_model.h`` (``FBM_CODE_DIGEST``) and the manifest, and
+    by the SIL into every log it writes."""
+    return "sha256:" + hashlib.sha256(source.encode() + b"\0" + header.encode()).hexdigest()
 
 
 def _shape(sparsity):
@@ -103,7 +114,7 @@ def work_sizes(source, functions):
     return sizes
 
 
-def manifest(model, functions, digest, work):
+def manifest(model, functions, digest, work, code):
     """The manifest of a model's generated code (``generated/<model>/manifest.json``).
 
     Parameters
@@ -114,6 +125,8 @@ def manifest(model, functions, digest, work):
         The :func:`input_hash`.
     work : dict
         :func:`work_sizes` of the generated C.
+    code : str
+        The :func:`code_digest` of the generated C.
 
     Returns
     -------
@@ -127,6 +140,7 @@ def manifest(model, functions, digest, work):
         "casadi": ca.__version__,
         "pinocchio": pin.__version__,
         "input_hash": digest,
+        "code_digest": code,
         "model_file": relative(model.model_file),
         "urdf": relative(model.urdf),
         "source": f"generated/{name}/{name}.c",
@@ -166,16 +180,17 @@ def manifest(model, functions, digest, work):
     }
 
 
-def dims_header(model, functions, digest, work):
+def dims_header(model, functions, digest, work, code):
     """C header with the model's dimensions and each function's work sizes as macros (``work``:
-    :func:`work_sizes`)."""
+    :func:`work_sizes`), the input hash and the code digest (``code``)."""
     up = model.name.upper()
     lines = [
         f"/* {model.name}: dimensions and work-array sizes of the generated functions.",
-        f" * Generated by codegen {__version__} from {relative(model.model_file)}, "
-        f"input hash {digest}. Do not edit. */",
+        f" * Generated by codegen {__version__} from {relative(model.model_file)}. Do not edit. */",
         f"#ifndef {up}_MODEL_H", f"#define {up}_MODEL_H", "",
         f'#include "{model.name}.h" /* CasADi\'s prototypes of the functions below */', "",
+        f'#define FBM_INPUT_HASH "{digest}" /* the model file, the URDF, the tool versions */',
+        f'#define FBM_CODE_DIGEST "{code}" /* {model.name}.c and {model.name}.h */', "",
         f"#define {up}_NQ {model.nv} /* generalised coordinates q_all = [q_b; q_m] */",
         f"#define {up}_NV {model.nv} /* generalised velocities v_all */",
         f"#define {up}_NB {model.k} /* flexible (passive) coordinates k */",
@@ -223,7 +238,7 @@ def _banner(model, digest):
     return (f"/* {model.name}: generated by codegen {__version__} with CasADi {ca.__version__} "
             f"and Pinocchio {pin.__version__} from {relative(model.model_file)}.\n"
             f" * Input hash {digest}. Do not edit: run `make generate`.\n"
-            f" * Every input pointer must be non-null (no null-means-zeros: codegen/generate.py). */\n")
+            f" * Every input pointer must be non-null (no null-means-zeros: codegen/emit/generate.py). */\n")
 
 
 #: CasADi reads every input nonzero as ``arg[i]? arg[i][k] : 0`` (a null input means zeros).
@@ -248,16 +263,23 @@ def write_generated(model, functions, folder):
     for f in functions.values():
         gen.add(f)
     gen.generate(str(folder) + "/")
+    texts = {}
     for suffix in (".c", ".h"):
         path = folder / f"{model.name}{suffix}"
         text = path.read_text()
         if suffix == ".c":
             text = require_inputs(text)
             work = work_sizes(text, functions)
-        path.write_text(_banner(model, digest) + text)
-    (folder / f"{model.name}_model.h").write_text(dims_header(model, functions, digest, work))
-    text = json.dumps(manifest(model, functions, digest, work), indent=2, sort_keys=False) + "\n"
+        texts[suffix] = _banner(model, digest) + text
+        path.write_text(texts[suffix])
+    code = code_digest(texts[".c"], texts[".h"])
+    (folder / f"{model.name}_model.h").write_text(dims_header(model, functions, digest, work, code))
+    text = json.dumps(manifest(model, functions, digest, work, code), indent=2, sort_keys=False) + "\n"
     (folder / "manifest.json").write_text(text)
+
+
+def _temporary_prefix(name):
+    return f".tmp-{name}-"
 
 
 def generate(model_ref, destination=None):
@@ -268,7 +290,9 @@ def generate(model_ref, destination=None):
     model_ref : str or Path
         A model name under ``models/``, a model folder or a model file.
     destination : Path, optional
-        Output folder; ``generated/<model>/`` by default.  Replaced only when generation succeeded.
+        Output folder; ``generated/<model>/`` by default.  Replaced as a whole, and only when
+        generation succeeded; left as it is (the manifest touched) when the new files are the
+        same bytes.
 
     Returns
     -------
@@ -279,12 +303,19 @@ def generate(model_ref, destination=None):
     pin_functions = pinocchio_functions(model)
     functions = {**derive(model, pin_functions), **derive_control(model, pin_functions)}
     destination = Path(destination) if destination else generated_dir(model.name)
-    destination.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=destination.parent, prefix=f".tmp-{model.name}-") as tmp:
-        staging = Path(tmp) / "out"
-        staging.mkdir()
-        write_generated(model, functions, staging)
-        if destination.exists():
-            shutil.rmtree(destination)
-        staging.replace(destination)
+    parent = destination.parent
+    parent.mkdir(parents=True, exist_ok=True)
+    with exclusive(parent / f".lock-{destination.name}"):
+        recover_tree(destination)
+        for stale in parent.glob(_temporary_prefix(destination.name) + "*"):  # left by a killed run
+            shutil.rmtree(stale, ignore_errors=True)
+        staging = Path(tempfile.mkdtemp(dir=parent, prefix=_temporary_prefix(destination.name)))
+        try:
+            write_generated(model, functions, staging)
+            if same_tree(staging, destination):
+                os.utime(destination / "manifest.json")  # Make's stamp: up to date
+            else:
+                replace_tree(staging, destination)
+        finally:
+            shutil.rmtree(staging, ignore_errors=True)
     return destination

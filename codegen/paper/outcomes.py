@@ -25,8 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .contract import MODES
-from .model import load_model
+from ..contract import MODES
+from ..model import load_model
 
 
 @dataclass(frozen=True)

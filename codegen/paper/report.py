@@ -8,10 +8,12 @@ from pathlib import Path
 import casadi as ca
 import pinocchio as pin
 
-from . import __version__, figures, outcomes
-from .logs import load_run
-from .paths import OUT_DIR, relative
-from .scenario import load_scenario
+from .. import __version__
+from . import figures
+from . import outcomes
+from ..logs import load_run
+from ..paths import OUT_DIR, relative
+from ..scenario import load_scenario
 
 #: The paper's six simulations, grouped as the paper compares them.
 COMPARISONS = (
@@ -105,7 +107,7 @@ def write_report(out_dir=OUT_DIR, analysis=None):
     Returns
     -------
     tuple
-        The report's path and the list of :class:`codegen.outcomes.Outcome`.
+        The report's path and the list of :class:`codegen.paper.outcomes.Outcome`.
     """
     out_dir = Path(out_dir)
     runs = {ref: load_run(ref, out_dir) for ref in SCENARIOS}
@@ -126,7 +128,7 @@ def write_report(out_dir=OUT_DIR, analysis=None):
              "<p>The planar outcomes are reproduced by the printed equations themselves; the planar "
              "scenarios keep them (models/planar3/README.md gives the measured effect of the damping "
              "there).</p>",
-             "<p>How each quantity is measured: <code>codegen/outcomes.py</code> (module docstring) and "
+             "<p>How each quantity is measured: <code>codegen/paper/outcomes.py</code> (module docstring) and "
              "<code>docs/outcomes.md</code>. Shaded: the neighbourhood of the dynamic singularity (red: first "
              "run of a figure, blue: second, green: third).</p>"]
     for title, refs, _, name in COMPARISONS:

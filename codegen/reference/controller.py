@@ -1,11 +1,11 @@
 """A reference implementation of the controller, written from the paper with numpy and Pinocchio.
 
-It shares no code with the symbolic derivation (``codegen/control.py``): matrices come from
+It shares no code with the symbolic derivation (``codegen/derive/control.py``): matrices come from
 numeric Pinocchio, pseudo-inverses from ``numpy.linalg.pinv`` (SVD), the null-space projector is
 formed explicitly, ``Hdot_bm qdot`` comes from Pinocchio's Coriolis matrix
 (``Mdot = C + C^T``), and the model-consistent base acceleration is found by evaluating the
 affine law at unit base accelerations.  It is the independent side of the back-to-back tests.
-The conventions of its inputs and outputs are those of ``codegen/control.py``.
+The conventions of its inputs and outputs are those of ``codegen/derive/control.py``.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .contract import REF, gain_slices
+from ..contract import REF, gain_slices
 
 
 def _skew(w):

@@ -1,7 +1,7 @@
 """Build and run the C++ bridge that instantiates Pinocchio's algorithms on ``casadi::SX``.
 
 The PyPI ``pin`` wheels ship Pinocchio's C++ headers but no ``pinocchio.casadi`` module, so a
-small C++ program (``codegen/bridge/pin_casadi_bridge.cpp``) is compiled once against the
+small C++ program (``codegen/derive/bridge/pin_casadi_bridge.cpp``) is compiled once against the
 headers and libraries of the ``pin``, ``casadi`` and ``cmeel-*`` wheels.  It reads any URDF and
 writes serialised ``casadi.Function`` objects that :func:`pinocchio_functions` loads.
 """
@@ -17,8 +17,8 @@ from pathlib import Path
 
 import casadi as ca
 
-from .errors import BridgeError
-from .paths import BRIDGE_EXE, BRIDGE_SOURCE
+from ..errors import BridgeError
+from ..paths import BRIDGE_EXE, BRIDGE_SOURCE
 
 #: Compile definitions of Pinocchio's CMake targets (lib/cmake/pinocchio/pinocchioTargets.cmake).
 PINOCCHIO_DEFINITIONS = (

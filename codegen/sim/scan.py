@@ -12,10 +12,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .compiled import load_compiled
-from .contract import MODES
-from .logs import OUT_DIR, load_run
-from .model import load_model
+from ..emit.compiled import load_compiled
+from ..contract import MODES
+from ..logs import OUT_DIR, load_run
+from ..model import load_model
 
 _STEPS = 4000
 
@@ -99,7 +99,7 @@ def scan_run(ref, every=1.0, out_dir=OUT_DIR):
     -------
     list of dict
         ``t``, ``mode`` (name), ``detA``, ``hadamard``, ``authority``, ``mc_authority``,
-        ``margin``, ``mc_margin`` (see codegen/symbolic.py), ``self_speed`` (``|P_Je qdot|``, the
+        ``margin``, ``mc_margin`` (see codegen/derive/symbolic.py), ``self_speed`` (``|P_Je qdot|``, the
         joint rate that moves neither the tip nor, at that instant, anything ``J_e`` sees) and
         ``self_share`` (its share of ``|qdot|``).
     """
