@@ -85,11 +85,12 @@ _RIGHT_ANGLE_URDF = """<robot name="right_angle">
 """
 
 
-@pytest.mark.parametrize("pitch, snapped", [("1.5707963267948966", True), ("0.3", False)])
-def test_bridge_snaps_the_roundoff_of_right_angles_only(tmp_path, pitch, snapped):
+@pytest.mark.parametrize("pitch, options, snapped", [("1.5707963267948966", (), True), ("0.3", (), False),
+                                                     ("1.5707963267948966", ("--no-snap",), False)])
+def test_bridge_snaps_the_roundoff_of_right_angles_only(tmp_path, pitch, options, snapped):
     urdf = tmp_path / "right_angle.urdf"
     urdf.write_text(_RIGHT_ANGLE_URDF.replace("PITCH", pitch))
-    assert _run(urdf, tmp_path, "--frame", "tool").returncode == 0
+    assert _run(urdf, tmp_path, "--frame", "tool", *options).returncode == 0
     frame = ca.Function.load(str(tmp_path / "frame_tool.casadi"))
     q, v = ca.SX.sym("q", 1), ca.SX.sym("v", 1)
     R = frame(q, v)[1]

@@ -6,6 +6,10 @@ import numpy as np
 import pytest
 
 from codegen.contract import MODES, gain_slices, output_layout
+from codegen.derive.bridge import pinocchio_functions
+from codegen.derive.control import derive_control
+from codegen.derive.options import PLAIN
+from codegen.derive.symbolic import derive
 from codegen.reference.controller import ReferenceController
 
 from conftest import assert_rel, random_control_inputs
@@ -138,3 +142,25 @@ def test_mc_commands_the_momentum_rate(model, symbolic, reference):
         rate = H_mom @ out["qddot_r"] + reference.momentum_map_dot_qdot(q, v)
         expected = inputs["gains"][gain_slices(model)["kmc"]] * (inputs["mom_hold"] - out["momentum"])
         assert_rel(rate, expected, 1e-8, "momentum rate")
+
+
+def test_plain_derivation_computes_the_same_laws(model, symbolic):
+    # The laws' equations as written, unmerged and unsnapped (codegen.derive.options.PLAIN, the
+    # benchmark's plain code generation): the same values as the generated laws, with more
+    # operations. VS inverts H_bm P H_bm^T by its normal equations there: compared where that
+    # is conditioned (below 1e5), as test_generated_law_matches_the_reference does.
+    reference = ReferenceController(model)
+    pf = pinocchio_functions(model, snap_roundoff=PLAIN.snap_roundoff)
+    plain = {**derive_control(model, pf, PLAIN), "fd": derive(model, pf, PLAIN)["fd"]}
+    rng = np.random.default_rng(5)
+    for inputs in random_control_inputs(model, 16, seed=9):
+        if _nullspace_condition(reference, inputs["q_all"]) > 1e5:
+            continue
+        inputs["tau"] = rng.normal(0.0, 1.0, model.n)
+        for term, f in plain.items():
+            assert f.name() == f"{model.name}_plain_{term}"
+            got, want = _call(f, inputs), _call(symbolic[term], inputs)
+            for name in want:
+                assert_rel(got[name], want[name], 1e-10, f"plain {term} {name}")
+    for term, f in plain.items():
+        assert f.n_instructions() > symbolic[term].n_instructions(), term

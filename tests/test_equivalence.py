@@ -11,6 +11,7 @@ from codegen.derive import equivalence
 from codegen.derive.bridge import pinocchio_functions
 from codegen.derive.control import derive_control
 from codegen.derive.equivalence import merge_equivalent
+from codegen.derive.options import Derivation
 from codegen.derive.symbolic import derive
 
 from conftest import random_control_inputs
@@ -99,12 +100,12 @@ def test_the_pass_is_deterministic():
     assert _instructions(merge_equivalent(f)) == _instructions(merge_equivalent(f))
 
 
-def test_model_functions_match_their_unmerged_form(model, symbolic, monkeypatch):
+def test_model_functions_match_their_unmerged_form(model, symbolic):
     """Every generated function against the same terms derived without the pass: the same
     values to rounding, never more operations, and fewer for the dynamics and the laws."""
-    monkeypatch.setattr(equivalence, "merge_equivalent", lambda f: f)
     pf = pinocchio_functions(model)
-    unmerged = {**derive(model, pf), **derive_control(model, pf)}
+    unmerging = Derivation(merge_nodes=False)
+    unmerged = {**derive(model, pf, unmerging), **derive_control(model, pf, unmerging)}
     rng = np.random.default_rng(3)
     for term, g in symbolic.items():
         f = unmerged[term]

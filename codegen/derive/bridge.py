@@ -117,7 +117,7 @@ def build_bridge(output=BRIDGE_EXE):
     partial.replace(output)
 
 
-def pinocchio_functions(model, bridge=BRIDGE_EXE):
+def pinocchio_functions(model, bridge=BRIDGE_EXE, snap_roundoff=True):
     """Run the bridge on a model and load the CasADi functions it derives.
 
     Parameters
@@ -126,6 +126,9 @@ def pinocchio_functions(model, bridge=BRIDGE_EXE):
         A validated model.
     bridge : Path
         The bridge executable.
+    snap_roundoff : bool
+        Let the bridge snap the URDF's round-off (exact right angles); ``False`` passes
+        ``--no-snap`` (:data:`codegen.derive.options.PLAIN`).
 
     Returns
     -------
@@ -142,6 +145,8 @@ def pinocchio_functions(model, bridge=BRIDGE_EXE):
         for frame in frames:
             cmd += ["--frame", frame]
         cmd += ["--subtree", model.subtree_joint]
+        if not snap_roundoff:
+            cmd.append("--no-snap")
         result = subprocess.run(cmd, capture_output=True, text=True)
         if result.returncode != 0:
             raise BridgeError(f"the bridge failed on {model.urdf.name}: {result.stderr.strip()}")

@@ -50,7 +50,8 @@ import numpy as np
 
 from .equivalence import sx_function
 from ..contract import MODES, REF, gain_slices, input_layout, output_layout
-from .linalg import MinNormSolver, cofactor_null_vector, frobenius_margin, signed_det, solve_square
+from .linalg import MinNormSolver, cofactor_null_vector, frobenius_margin, gram_det, signed_det, solve_square
+from .options import PROJECT
 from .symbolic import momentum_matrix
 
 
@@ -65,11 +66,12 @@ def _vee_skew(R):
 
 
 class _Quantities:
-    """The model quantities every mode needs, as SX expressions of the inputs."""
+    """The model quantities every mode needs, as SX expressions of the inputs (``factored``:
+    :attr:`codegen.derive.options.Derivation.factored`)."""
 
-    def __init__(self, model, pf, syms, coupling_rate="rnea"):
+    def __init__(self, model, pf, syms, coupling_rate="rnea", factored=True):
         k, n = model.k, model.n
-        self.model = model
+        self.model, self.factored = model, factored
         q, v = syms["q_all"], syms["v_all"]
         self.q, self.v, self.qdot, self.v_b = q, v, v[k:], v[:k]
         M = pf["crba"](q)
@@ -90,20 +92,28 @@ class _Quantities:
                             else ca.jtimes(ca.mtimes(self.H_bm, self.qdot), q, v))
         self.A = ca.vertcat(self.J_e, self.H_bm)
         self.J_solver = MinNormSolver(self.J_e)
-        # H_bm in the null space of J_e: B = H_bm Q_2 with J_e^T = Q [R; 0] (linalg.MinNormSolver)
-        self.B = self.J_solver.complement(self.H_bm)
-        if self.A.size1() == self.A.size2():
+        square = self.A.size1() == self.A.size2()
+        if factored:
+            # H_bm in the null space of J_e: B = H_bm Q_2 with J_e^T = Q [R; 0] (linalg.MinNormSolver)
+            self.B = self.J_solver.complement(self.H_bm)
+            # |(H_bm P_Je)^+|_F = |B^+|_F: Q_2 has orthonormal columns
+            self.margin = frobenius_margin(self.H_bm, self.B)
+        else:
+            self.margin = frobenius_margin(self.H_bm, ca.mtimes(self.H_bm, self._projector()))
+        if factored and square:
             # A Q = [[R^T, 0], [H_bm Q_1, B]] and det Q = +1: det A = det R det B, from the
             # factorisation the laws already have (the same det A as a QR of A, to rounding)
             self.detA = self.J_solver.det_r() * signed_det(self.B)
         else:
-            self.detA = signed_det(ca.mtimes(self.A, self.A.T))
-        # |(H_bm P_Je)^+|_F = |B^+|_F: Q_2 has orthonormal columns
-        self.margin = frobenius_margin(self.H_bm, self.B)
+            self.detA = signed_det(self.A) if square else gram_det(self.A)
         self._reference(syms["ref"], syms["gains"], p, R, J_w, to_base, rows)
         self._momentum(pf, R_b)
         self.spring = (np.diag(model.base_damping) @ self.v_b
                        + np.diag(model.base_stiffness) @ (q[:k] - model.q_rest[:k]))
+
+    def _projector(self):
+        """``P_Je = I - J_e^+ J_e``, written out."""
+        return ca.SX.eye(self.model.n) - self.J_solver.solve(self.J_e)
 
     def _coupling_rate(self, pf):
         """``(d/dt H_bm) qdot``: the derivative along ``v`` of ``H_bm u`` with ``u = [0; qdot]``
@@ -184,6 +194,18 @@ def _nullspace_term(Q, w):
     return [y[i] for i in range(y.size1())], None
 
 
+def _projected_terms(Q, gains, w):
+    """The null-space term ``P_Je zeta`` (:func:`_nullspace_term`'s) and the self-motion damping
+    ``- K_L P_Je qdot`` with the projector written out, ``zeta = (H_bm P_Je)^+ w`` from the
+    normal equations of ``H_bm P_Je``: the ``extra`` of an :class:`_Affine`."""
+    solve = Q.J_solver.solve
+    damping = -gains[gain_slices(Q.model)["kl"]] * (Q.qdot - solve(ca.mtimes(Q.J_e, Q.qdot)))
+    if Q.model.control.nullspace == "beta_n":
+        return _nullspace_term(Q, w)[1] + damping
+    PHt = Q.H_bm.T - solve(ca.mtimes(Q.J_e, Q.H_bm.T))
+    return ca.mtimes(PHt, solve_square(ca.mtimes(Q.H_bm, PHt), w)) + damping
+
+
 def _self_motion_damping(Q, gains, tail):
     """``tail - K_L Q_2^T qdot``: the null-space coordinates of ``qddot_r`` with the self-motion
     damping ``- K_L P_Je qdot`` added (``P_Je = Q_2 Q_2^T``; docs/design.md)."""
@@ -208,6 +230,8 @@ def _qddot_r(Q, mode, syms):
         w = gains[g["kvs"]] * Q.v_b - Q.Hbmdot_qdot
         if model.control.zeta == "eq37":
             w = w + ca.mtimes(Q.H_bm, Q.J_solver.solve(Q.Jedot_qdot))
+        if not Q.factored:
+            return _Affine(Q.J_solver, rhs0, E, extra=_projected_terms(Q, gains, w))
         tail, extra = _nullspace_term(Q, w)
         return _Affine(Q.J_solver, rhs0, E, _self_motion_damping(Q, gains, tail), extra)
     return _Affine(Q.J_solver, rhs0, E)
@@ -223,6 +247,8 @@ def _resolve_base_acceleration(Q, law, syms):
     if option == "neglect":
         vdot_b = ca.SX.zeros(k)
         return vdot_b, law.at(vdot_b)
+    if not Q.factored:
+        return _base_row_by_jacobian(Q, law)
     # model-consistent: the base row of eq. 1 with qddot = qddot_r closes the loop,
     # H_b Vdot_b + H_bm qddot_r + c_b + spring = 0. In the factorisation's coordinates
     # (H_bm Q = [C_1, C_2], y0 = R^-T b0, Y = R^-T E): H_bm qddot_r = C_1 (y0 - Y Vdot_b)
@@ -249,6 +275,17 @@ def _resolve_base_acceleration(Q, law, syms):
     return vdot_b, law.from_coordinates([y[i] for i in range(m)])
 
 
+def _base_row_by_jacobian(Q, law):
+    """The model-consistent ``Vdot_b`` (the base row of eq. 1 with ``qddot = qddot_r``) from
+    ``qddot_r = g0 + G Vdot_b``, ``G`` the Jacobian of ``qddot_r`` in ``Vdot_b``."""
+    x = ca.SX.sym("vdot_b", Q.model.k)
+    affine = law.at(x)
+    G = ca.jacobian(affine, x)
+    g0 = ca.substitute(affine, x, ca.SX.zeros(Q.model.k))
+    vdot_b = solve_square(Q.H_b + ca.mtimes(Q.H_bm, G), -(ca.mtimes(Q.H_bm, g0) + Q.c_b + Q.spring))
+    return vdot_b, g0 + ca.mtimes(G, vdot_b)
+
+
 def _torque(Q, pf, qddot_r, vdot_b, form):
     """Computed torque, eq. 17: ``H_m qddot_r + c_m + D_m qdot + H_bm^T Vdot_b``, from the
     CRBA's blocks (``form = "crba"``) or as ``rnea(q, v, [Vdot_b; qddot_r])[k:]`` (``"rnea"``:
@@ -259,7 +296,7 @@ def _torque(Q, pf, qddot_r, vdot_b, form):
     return ca.mtimes(Q.H_m, qddot_r) + Q.c_m + damping + ca.mtimes(Q.H_bm.T, vdot_b)
 
 
-def derive_control(model, pin_functions):
+def derive_control(model, pin_functions, derivation=PROJECT):
     """The three control laws of a model.
 
     Parameters
@@ -267,28 +304,33 @@ def derive_control(model, pin_functions):
     model : RobotModel
     pin_functions : dict of str to casadi.Function
         The bridge's functions.
+    derivation : Derivation
+        The factored routes, the node merging and the names (:mod:`codegen.derive.options`).
 
     Returns
     -------
     dict of str to casadi.Function
-        ``ctrl_vs``, ``ctrl_vs_off``, ``ctrl_mc``, each named ``<model>_ctrl_<mode>``.
+        ``ctrl_vs``, ``ctrl_vs_off``, ``ctrl_mc``, each named ``<model>_ctrl_<mode>``
+        (:meth:`Derivation.function_name`).
     """
     syms = {name: ca.SX.sym(name, size) for name, size in input_layout(model)}
     names_in = [name for name, _ in input_layout(model)]
     names_out = [name for name, _ in output_layout(model)]
     laws = {}
     # (d/dt H_bm) qdot two ways and the torque two ways (the same values): each law keeps the
-    # combination with the fewest operations.
-    for rate in ("rnea", "crba"):
-        Q = _Quantities(model, pin_functions, syms, coupling_rate=rate)
+    # combination with the fewest operations; the equations as written take the CRBA's.
+    forms = (("rnea", "crba"), ("crba", "rnea")) if derivation.factored else (("crba",), ("crba",))
+    for rate in forms[0]:
+        Q = _Quantities(model, pin_functions, syms, coupling_rate=rate, factored=derivation.factored)
         for mode in MODES:
             vdot_b, qddot_r = _resolve_base_acceleration(Q, _qddot_r(Q, mode, syms), syms)
-            for torque in ("crba", "rnea"):
+            for torque in forms[1]:
                 tau = _torque(Q, pin_functions, qddot_r, vdot_b, torque)
                 outputs = {"tau": tau, "qddot_r": qddot_r, "vdot_b": vdot_b, "detA": Q.detA,
                            "margin": Q.margin, "momentum": Q.L_mom}
-                law = sx_function(f"{model.name}_ctrl_{mode}", [syms[n] for n in names_in],
-                                  [outputs[n] for n in names_out], names_in, names_out)
+                law = sx_function(derivation.function_name(model.name, f"ctrl_{mode}"),
+                                  [syms[n] for n in names_in], [outputs[n] for n in names_out],
+                                  names_in, names_out, merge=derivation.merge_nodes)
                 key = f"ctrl_{mode}"
                 if key not in laws or law.n_instructions() < laws[key].n_instructions():
                     laws[key] = law

@@ -80,11 +80,11 @@ _ANALYTIC = set(_EVAL)
 _COMMUTATIVE = {ca.OP_ADD, ca.OP_MUL}
 
 
-def sx_function(name, inputs, outputs, names_in, names_out):
-    """An SX function with dense outputs, CasADi's CSE and :func:`merge_equivalent`."""
+def sx_function(name, inputs, outputs, names_in, names_out, merge=True):
+    """An SX function with dense outputs, CasADi's CSE and (``merge``) :func:`merge_equivalent`."""
     f = ca.Function(name, list(inputs), [ca.densify(e) for e in outputs], list(names_in),
                     list(names_out), {"cse": True})
-    return merge_equivalent(f)
+    return merge_equivalent(f) if merge else f
 
 
 def merge_equivalent(f):

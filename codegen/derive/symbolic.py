@@ -42,6 +42,7 @@ import numpy as np
 
 from .equivalence import sx_function
 from .linalg import MinNormSolver, frobenius_margin, gram_det, gram_det_of_rows, signed_det
+from .options import PROJECT
 
 
 @dataclass(frozen=True)
@@ -78,7 +79,7 @@ def _mc_authority(model, J_e, H_mom):
     return gram ** (1.0 / (2 * H_mom.size1()))
 
 
-def derive(model, pin_functions):
+def derive(model, pin_functions, derivation=PROJECT):
     """Derive every term of the reaction problem for ``model``.
 
     Parameters
@@ -87,12 +88,15 @@ def derive(model, pin_functions):
         A validated model.
     pin_functions : dict of str to casadi.Function
         The bridge's functions (:func:`codegen.derive.bridge.pinocchio_functions`).
+    derivation : Derivation
+        Its node merging and the functions' names (:mod:`codegen.derive.options`).
 
     Returns
     -------
     dict of str to casadi.Function
         Keyed by the term name (``mass``, ``Hbm``, ``detA``, ...); each function is named
-        ``<model>_<term>`` and has named inputs and dense outputs.
+        ``<model>_<term>`` (:meth:`Derivation.function_name`) and has named inputs and dense
+        outputs.
     """
     k, n = model.k, model.n
     q = ca.SX.sym("q_all", model.nv)
@@ -152,10 +156,11 @@ def derive(model, pin_functions):
         Term("base", (("q_all", q),), (("p_base", base_p), ("R_base", base_R)),
              "position and rotation of the je_frame, world frame"),
     ]
-    return {t.name: _function(model.name, t) for t in terms}
+    return {t.name: _function(model.name, t, derivation) for t in terms}
 
 
-def _function(prefix, term):
+def _function(model_name, term, derivation):
     in_names, in_syms = zip(*term.inputs)
     out_names, out_exprs = zip(*term.outputs)
-    return sx_function(f"{prefix}_{term.name}", in_syms, out_exprs, in_names, out_names)
+    return sx_function(derivation.function_name(model_name, term.name), in_syms, out_exprs,
+                       in_names, out_names, merge=derivation.merge_nodes)

@@ -36,7 +36,8 @@ from ..model import load_model
 from ..paths import generated_dir, library_path, relative
 from .atomic import exclusive, recover_tree, replace_tree, same_tree
 
-_CODEGEN_OPTIONS = {"with_header": True}
+#: CasADi's code-generation options (the benchmark's plain code generation uses the same).
+CODEGEN_OPTIONS = {"with_header": True}
 
 
 def input_hash(model):
@@ -259,7 +260,7 @@ def require_inputs(source):
 def write_generated(model, functions, folder):
     """Write the C source, its header, the dimensions header and the manifest into ``folder``."""
     digest = input_hash(model)
-    gen = ca.CodeGenerator(f"{model.name}.c", _CODEGEN_OPTIONS)
+    gen = ca.CodeGenerator(f"{model.name}.c", CODEGEN_OPTIONS)
     for f in functions.values():
         gen.add(f)
     gen.generate(str(folder) + "/")

@@ -5,6 +5,7 @@
 // casadi.Function.load().  Built once by `make setup`; it knows nothing about any model.
 //
 // usage: pin_casadi_bridge URDF OUTDIR [--gravity GX GY GZ] [--frame NAME]... [--subtree JOINT]...
+//                          [--no-snap]
 //
 // Files written to OUTDIR (q: nq, v and a: nv, all symbols in Pinocchio's joint order):
 //   crba.casadi        q -> M (nv x nv, both triangles filled)
@@ -16,6 +17,8 @@
 //                      J_lwa: LOCAL_WORLD_ALIGNED, rows [linear; angular];
 //                      a_drift: classical acceleration at a = 0, LOCAL_WORLD_ALIGNED (= Jdot v)
 //   subtree_<JOINT>.casadi q -> com (3), Jcom (3 x nv), mass (1)        subtree rooted at JOINT
+// The URDF's round-off is snapped (snap_roundoff below) unless --no-snap is given: the
+// benchmark's plain code generation takes the URDF's numbers as parsed.
 // Exit status: 0 on success, 2 on a usage error, 3 on a model error (message on stderr).
 
 #include <pinocchio/autodiff/casadi.hpp>
@@ -55,6 +58,7 @@ namespace
     double gravity[3] = {0.0, 0.0, -9.81};
     std::vector<std::string> frames;
     std::vector<std::string> subtrees;
+    bool snap = true;
   };
 
   struct UsageError : std::runtime_error
@@ -69,7 +73,7 @@ namespace
 
   const char * const kUsage =
     "usage: pin_casadi_bridge URDF OUTDIR [--gravity GX GY GZ] [--frame NAME]... "
-    "[--subtree JOINT]...";
+    "[--subtree JOINT]... [--no-snap]";
 
   double parse_number(const std::string & text)
   {
@@ -108,6 +112,8 @@ namespace
           throw UsageError(arg + " expects a name");
         (arg == "--frame" ? opt.frames : opt.subtrees).push_back(argv[++i]);
       }
+      else if (arg == "--no-snap")
+        opt.snap = false;
       else if (!arg.empty() && arg[0] == '-')
         throw UsageError("unknown option '" + arg + "'");
       else
@@ -291,7 +297,8 @@ namespace
       throw ModelError("cannot build a model from '" + opt.urdf + "': " + e.what());
     }
     model.gravity.linear(Eigen::Vector3d(opt.gravity[0], opt.gravity[1], opt.gravity[2]));
-    snap_roundoff(model);
+    if (opt.snap)
+      snap_roundoff(model);
     return model;
   }
 } // namespace
