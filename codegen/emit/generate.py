@@ -257,6 +257,19 @@ def require_inputs(source):
     return out
 
 
+#: CasADi's helper functions (``casadi_sq``, ``casadi_fabs``, ...), defined with external linkage.
+_EXTERNAL_HELPER = re.compile(r"^casadi_real (casadi_\w+)\(", re.M)
+
+
+def internal_helpers(source):
+    """The generated C with CasADi's helpers ``static inline``: with external linkage and
+    ``-fPIC`` (the Makefile's build) GCC must assume a helper can be interposed and calls it
+    instead of inlining it, and every call spills every live floating-point register (a
+    jemrms_sfa law called ``casadi_sq`` about 120 times); unused, a ``static inline`` one draws
+    no warning."""
+    return _EXTERNAL_HELPER.sub(r"static inline casadi_real \1(", source)
+
+
 def write_generated(model, functions, folder):
     """Write the C source, its header, the dimensions header and the manifest into ``folder``."""
     digest = input_hash(model)
@@ -269,7 +282,7 @@ def write_generated(model, functions, folder):
         path = folder / f"{model.name}{suffix}"
         text = path.read_text()
         if suffix == ".c":
-            text = require_inputs(text)
+            text = internal_helpers(require_inputs(text))
             work = work_sizes(text, functions)
         texts[suffix] = _banner(model, digest) + text
         path.write_text(texts[suffix])
