@@ -1,10 +1,14 @@
 """Compiler and linker flags of the benchmark harness, from the installed wheels.
 
-usage: python bench/flags.py {pinocchio-cflags|casadi-cflags|mujoco-cflags|libs|mujoco-status}
+usage: python bench/flags.py {pinocchio-cflags|pinocchio-header-only-cflags|casadi-cflags|mujoco-cflags|
+                              libs|mujoco-status}
 
 The include paths, compile definitions and libraries are those of the Pinocchio-CasADi bridge
 (``codegen/derive/bridge.py``), so the harness compiles against exactly the same pin, casadi and cmeel
-wheels. MuJoCo is optional: its flags are empty when the ``mujoco-core`` wheel is not installed.
+wheels; ``pinocchio-header-only-cflags`` leaves out ``PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION``
+(the expert baseline instantiates Pinocchio's templates itself, with its build's flags, instead of
+calling the wheel's precompiled ``libpinocchio_default``). MuJoCo is optional: its flags are empty
+when the ``mujoco-core`` wheel is not installed.
 """
 
 from __future__ import annotations
@@ -29,8 +33,9 @@ def mujoco_paths():
 def main(what):
     prefixes = _prefixes()
     cmeel, casadi_dir = prefixes["cmeel"], prefixes["casadi"]
-    if what == "pinocchio-cflags":
-        flags = [f"-D{d}" for d in PINOCCHIO_DEFINITIONS]
+    if what in ("pinocchio-cflags", "pinocchio-header-only-cflags"):
+        flags = [f"-D{d}" for d in PINOCCHIO_DEFINITIONS
+                 if what == "pinocchio-cflags" or d != "PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION"]
         flags += [f"-I{cmeel / 'include'}", f"-I{cmeel / 'include/eigen3'}",
                   f"-I{cmeel / 'include/urdfdom_headers'}"]
     elif what == "casadi-cflags":

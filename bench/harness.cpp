@@ -1,26 +1,25 @@
-// The benchmark harness of one model: the generated C (called through its header, static work
-// arrays checked against <model>_work()), the Pinocchio baseline (baseline.cpp), CasADi's virtual
-// machine (vm.cpp), the C runtime's RK4 plant and closed loop (libfbm_ctl.a) and MuJoCo's RK4
-// step (mujoco_rk4.c), timed in one process.
+// The benchmark harness of one model and one build (generic or tuned): the generated C, the
+// plain code generation and the expert Pinocchio baseline, all compiled with the build's flags
+// (bench/columns.hpp), CasADi's virtual machine (vm.cpp), MuJoCo's RK4 step (mujoco_rk4.c) and
+// the C runtime's closed loop (libfbm_ctl.a), timed in one process.
 //
-// usage: bench_harness CONFIG OUT.json [--repeats N] [--target-ms T] [--loop-steps S] [--only G,...]
+// usage: bench_harness CONFIG OUT.json [--rounds N] [--target-ms T] [--cold-ticks C]
+//                      [--loop-steps S] [--cpu K] [--only G,...]
 //
-// Every comparison is a group of members timed in the same process. Each member is calibrated
-// to batches of about T ms (a sample = the mean time per call over one batch, cycling through the
-// input states), warmed up, and then sampled N times in rounds: every round samples every member
-// of every group once, the members of a group in a rotated order, so that a change of the
-// machine's load affects all members alike. Short batches (0.25 ms by default) against the
-// scheduler's slices of a few ms make most samples clean on a loaded machine, and the median
-// discards the others. Before timing, every pair is checked to compute the same numbers
-// (maximum norm-wise relative difference over the states) and every member is checked not to
-// allocate (malloc is counted).
+// Every call is timed on its own (timing.hpp). Hot: the members of a group (the same function
+// in each implementation) are calibrated to batches of about T ms of consecutive calls
+// (cycling through the input states), warmed up, then timed in N rounds, each round one batch
+// of every member of every group, the members of a group in a rotated order, so that a change
+// of the machine's load affects all alike. Cold: C simulated ticks, each one call of every
+// member (rotated) after evicting the caches. Before timing, every pair is checked to compute
+// the same numbers (maximum norm-wise relative difference over the states) and every member
+// is checked not to allocate (malloc is counted).
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
-#include <ctime>
 #include <fstream>
 #include <functional>
 #include <iostream>
@@ -30,8 +29,10 @@
 #include <string>
 #include <vector>
 
-#include "baseline.hpp"
+#include "columns.hpp"
 #include "config.hpp"
+#include "expert.hpp"
+#include "timing.hpp"
 #include "vm.hpp"
 
 extern "C" {
@@ -56,57 +57,28 @@ extern "C" void *malloc(size_t n)
 
 namespace {
 
+using bench::Column;
+using bench::LawInputs;
+namespace timing = bench::timing;
+
 constexpr int NV = FBM_NV, NB = FBM_NB, NA = FBM_NA, NM = FBM_NMOM, NG = FBM_NGAIN;
 constexpr int NREF = FBM_NREF;
-constexpr int NOUT = FBM_LAW_OUT_TOTAL;  // the laws' outputs, one after the other (FBM_LAW_OUT_*)
+constexpr int NOUT = FBM_LAW_OUT_TOTAL;
 const int OUT_SIZES[FBM_LAW_N_OUT] = FBM_LAW_OUT_SIZES, OUT_OFFSETS[FBM_LAW_N_OUT] = FBM_LAW_OUT_OFFSETS;
+const char *MODE_NAMES[FBM_N_MODES] = {"vs", "vs_off", "mc"};
+const Column *COLUMNS[3] = {&bench::GENERATED, &bench::PLAIN, &bench::EXPERT};
 
-double now_ns()
-{
-    timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return 1e9 * (double)ts.tv_sec + (double)ts.tv_nsec;
-}
-
-// ---- the generated functions ---------------------------------------------------------------
-typedef int (*eval_t)(const casadi_real **, casadi_real **, casadi_int *, casadi_real *, int);
-typedef int (*work_t)(casadi_int *, casadi_int *, casadi_int *, casadi_int *);
-struct Gen {
-    eval_t eval;
-    work_t work;
-    const char *name;
+struct Options {
+    int rounds = 51, cold_ticks = 21, cpu = -1;
+    double target_ms = 0.25;
+    long loop_steps = -1;
+    std::string only;  // comma-separated group names to time; all if empty
 };
-#define GEN(term) Gen{FBM_FN(term), FBM_FN(term##_work), #term}
-
-const casadi_real *g_arg[FBM_ATLEAST1(FBM_SZ_ARG)];
-casadi_real *g_res[FBM_ATLEAST1(FBM_SZ_RES)];
-casadi_int g_iw[FBM_ATLEAST1(FBM_SZ_IW)];
-casadi_real g_w[FBM_ATLEAST1(FBM_SZ_W)];
-
-void check_work(const Gen &g)
-{
-    casadi_int a = 0, r = 0, i = 0, w = 0;
-    if (g.work(&a, &r, &i, &w) != 0 || a > FBM_ATLEAST1(FBM_SZ_ARG) || r > FBM_ATLEAST1(FBM_SZ_RES) ||
-        i > FBM_ATLEAST1(FBM_SZ_IW) || w > FBM_ATLEAST1(FBM_SZ_W))
-        throw std::runtime_error(std::string("work arrays too small for ") + g.name);
-}
-
-inline int gen_call(const Gen &g, std::initializer_list<const double *> in, std::initializer_list<double *> out)
-{
-    int k = 0;
-    for (const double *p : in) g_arg[k++] = p;
-    k = 0;
-    for (double *p : out) g_res[k++] = p;
-    return g.eval(g_arg, g_res, g_iw, g_w, 0);
-}
-
-const Gen G_MASS = GEN(mass), G_BIAS = GEN(bias), G_JE = GEN(Je), G_DETA = GEN(detA), G_FD = GEN(fd);
-const Gen G_CTRL[3] = {GEN(ctrl_vs), GEN(ctrl_vs_off), GEN(ctrl_mc)};
-const char *MODE_NAMES[3] = {"vs", "vs_off", "mc"};
 
 // ---- inputs --------------------------------------------------------------------------------
 struct State {
     double q[NV], v[NV], ref[NREF], mom[NM], gains[NG], vdb[NB], tau[NA];
+    LawInputs law() const { return {q, v, ref, mom, gains, vdb}; }
 };
 std::vector<State> g_states;
 
@@ -130,93 +102,7 @@ void read_states(const std::string &path)
     if (g_states.empty()) throw std::runtime_error("no states in " + path);
 }
 
-// ---- timing --------------------------------------------------------------------------------
-typedef std::function<double(long)> Sampler;  // runs `iters` calls, returns ns per call
-
-template <class F>
-Sampler over_states(F f)
-{
-    return [f](long iters) mutable {
-        const size_t n = g_states.size();
-        size_t s = 0;
-        const double t0 = now_ns();
-        for (long i = 0; i < iters; ++i) {
-            f(g_states[s]);
-            if (++s == n) s = 0;
-        }
-        return (now_ns() - t0) / (double)iters;
-    };
-}
-
-volatile uint64_t g_sink;
-
-// 64 dependent register-register integer adds per iteration: one cycle each (latency 1), so
-// cycles/s = 64 / (s per iteration). Register operands: recent x86 cores (Golden Cove) fold
-// dependent adds of an immediate at rename, which would make such a chain look faster than 1/cycle.
-Sampler clock_sampler()
-{
-    return [](long iters) {
-        uint64_t x = 0, one = 1;
-        const double t0 = now_ns();
-        for (long i = 0; i < iters; ++i) asm volatile(".rept 64\n\taddq %1, %0\n\t.endr" : "+r"(x) : "r"(one));
-        const double dt = now_ns() - t0;
-        g_sink = x;
-        return dt / (double)iters;
-    };
-}
-
-struct Member {
-    std::string name;
-    Sampler run;
-    long iters = 0;
-    std::vector<double> samples;
-    double allocs_per_call = 0.0;
-};
-
-struct Group {
-    std::string name;
-    std::vector<Member> members;
-};
-
-double median(std::vector<double> x)
-{
-    std::sort(x.begin(), x.end());
-    const size_t n = x.size();
-    return n % 2 ? x[n / 2] : 0.5 * (x[n / 2 - 1] + x[n / 2]);
-}
-
-// Calibrate every member (batch length about target_ns), warm it up, then take the samples in
-// rounds: every round samples every member of every group once, the members of a group in a
-// rotated order. A change of the machine's load therefore hits all members alike.
-void run_groups(std::vector<Group> &groups, int repeats, double target_ns)
-{
-    for (auto &g : groups)
-        for (auto &m : g.members) {
-            const unsigned long before = g_mallocs;
-            const long probe = 16;
-            m.run(probe);
-            m.allocs_per_call = (double)(g_mallocs - before) / (double)probe;
-            long iters = 1;
-            double t = 0.0;
-            while (true) {
-                t = m.run(iters) * (double)iters;
-                if (t >= target_ns / 4 || iters > (1L << 40)) break;
-                iters *= 2;
-            }
-            m.iters = std::max(1L, (long)((double)iters * target_ns / std::max(t, 1.0)));
-            m.run(m.iters);  // warm-up
-        }
-    for (int r = 0; r < repeats; ++r)
-        for (auto &g : groups) {
-            const size_t n = g.members.size();
-            for (size_t j = 0; j < n; ++j) {
-                Member &m = g.members[(j + (size_t)r) % n];
-                m.samples.push_back(m.run(m.iters));
-            }
-        }
-}
-
-// ---- checks --------------------------------------------------------------------------------
+// ---- the same numbers ------------------------------------------------------------------------
 double rel_diff(const double *a, const double *e, int n)
 {
     double num = 0.0, den = 0.0;
@@ -236,32 +122,292 @@ double rel_diff_outputs(const double *a, const double *e)
     return worst;
 }
 
-// pointers to each output block of a contiguous output array
-std::array<double *, FBM_LAW_N_OUT> out_blocks(double *out)
+// the change of the state over one step (the state itself hides it)
+typedef std::function<void(double *q, double *v, const State &s)> Stepper;
+std::array<double, 2 * NV> step_change(const Stepper &step, const State &s)
 {
-    std::array<double *, FBM_LAW_N_OUT> res;
-    for (int b = 0; b < FBM_LAW_N_OUT; ++b) res[b] = out + OUT_OFFSETS[b];
-    return res;
+    double q[NV], v[NV];
+    std::memcpy(q, s.q, sizeof q), std::memcpy(v, s.v, sizeof v);
+    step(q, v, s);
+    std::array<double, 2 * NV> x;
+    for (int i = 0; i < NV; ++i) x[i] = q[i] - s.q[i], x[NV + i] = v[i] - s.v[i];
+    return x;
 }
 
-void gen_ctrl(int mode, const State &s, double *out)
-{
-    const auto res = out_blocks(out);
-    const double *in[FBM_LAW_N_IN] = {s.q, s.v, s.ref, s.mom, s.gains, s.vdb};
-    for (int i = 0; i < FBM_LAW_N_IN; ++i) g_arg[i] = in[i];
-    for (int i = 0; i < FBM_LAW_N_OUT; ++i) g_res[i] = res[i];
-    const int rc = G_CTRL[mode].eval(g_arg, g_res, g_iw, g_w, 0);
-    if (rc != 0) throw std::runtime_error("generated ctrl failed");
-}
+plant_limits_t g_no_limits = {1e300, 1e300};
+double g_dt = 0.0;
+bench::vm::Handle *g_vm[FBM_N_MODES] = {nullptr, nullptr, nullptr};
 
-bench::vm::Handle *g_vm[3] = {nullptr, nullptr, nullptr};
+Stepper rk4_of(const Column &c)
+{
+    return [&c](double *q, double *v, const State &s) { c.rk4(q, v, s.tau, g_dt); };
+}
 
 void vm_ctrl(int mode, const State &s, double *out)
 {
     const double *in[FBM_LAW_N_IN] = {s.q, s.v, s.ref, s.mom, s.gains, s.vdb};
-    auto res = out_blocks(out);
-    if (bench::vm::call(g_vm[mode], in, res.data()) != 0) throw std::runtime_error("VM call failed");
+    double *res[FBM_LAW_N_OUT];
+    for (int b = 0; b < FBM_LAW_N_OUT; ++b) res[b] = out + OUT_OFFSETS[b];
+    if (bench::vm::call(g_vm[mode], in, res) != 0) throw std::runtime_error("VM call failed");
 }
+
+// "<what>_generated_vs_<other>": the worst over the states; the generated C is the reference
+// of every comparison.
+std::map<std::string, double> same_numbers(std::vector<std::vector<double>> ctrl_outputs[FBM_N_MODES])
+{
+    std::map<std::string, double> worst;
+    auto keep = [&](const std::string &key, double d) { worst[key] = std::max(worst[key], d); };
+    const Stepper runtime = [](double *q, double *v, const State &s) {
+        if (plant_rk4(q, v, s.tau, g_dt, &g_no_limits, nullptr) != PLANT_OK) throw std::runtime_error("plant_rk4");
+    };
+    for (const State &s : g_states) {
+        double gen[NOUT], other[NOUT], vd1[NV], vd2[NV];
+        bench::GENERATED.fd(s.q, s.v, s.tau, vd1);
+        const auto gen_step = step_change(rk4_of(bench::GENERATED), s);
+        keep("rk4_step_generated_vs_runtime", rel_diff(gen_step.data(), step_change(runtime, s).data(), 2 * NV));
+        for (const Column *c : {&bench::PLAIN, &bench::EXPERT}) {
+            c->fd(s.q, s.v, s.tau, vd2);
+            keep(std::string("fd_generated_vs_") + c->name, rel_diff(vd1, vd2, NV));
+            keep(std::string("rk4_step_generated_vs_") + c->name,
+                 rel_diff(gen_step.data(), step_change(rk4_of(*c), s).data(), 2 * NV));
+        }
+        for (int m = 0; m < FBM_N_MODES; ++m) {
+            const std::string law = std::string("ctrl_") + MODE_NAMES[m];
+            bench::GENERATED.ctrl(m, s.law(), gen);
+            ctrl_outputs[m].emplace_back(gen, gen + NOUT);
+            for (const Column *c : {&bench::PLAIN, &bench::EXPERT}) {
+                c->ctrl(m, s.law(), other);
+                keep(law + "_generated_vs_" + c->name, rel_diff_outputs(gen, other));
+            }
+            vm_ctrl(m, s, other);
+            keep(law + "_generated_vs_casadi_vm", rel_diff_outputs(gen, other));
+        }
+    }
+    return worst;
+}
+
+// ---- timing --------------------------------------------------------------------------------
+typedef std::function<void(size_t state)> Call;
+
+struct Member {
+    std::string name;
+    Call call;
+    long batch = 0;
+    std::vector<float> ns;
+    double allocs_per_call = 0.0;
+};
+
+struct Group {
+    std::string name;
+    std::vector<Member> members;
+};
+
+double g_ticks_per_ns = 1.0;
+
+float timed(const Call &call, size_t state)
+{
+    const uint64_t t0 = timing::ticks();
+    call(state);
+    const uint64_t t1 = timing::ticks();
+    return (float)((double)(t1 - t0) / g_ticks_per_ns);
+}
+
+void calibrate(Member &m, double target_ns, size_t &cursor)
+{
+    const size_t n = g_states.size();
+    const unsigned long before = g_mallocs;
+    const int probe = 16;
+    double spent = 0.0;
+    for (int i = 0; i < probe; ++i) spent += timed(m.call, cursor++ % n);
+    m.allocs_per_call = (double)(g_mallocs - before) / probe;
+    m.batch = std::max(4L, (long)(target_ns / std::max(spent / probe, 1.0)));
+    for (long i = 0; i < m.batch; ++i) m.call(cursor++ % n);  // warm-up
+}
+
+// Hot: batches of consecutive calls, the members of a group in a rotated order each round.
+void run_hot(std::vector<Group> &groups, int rounds, double target_ns)
+{
+    const size_t n = g_states.size();
+    size_t cursor = 0;
+    for (auto &g : groups)
+        for (auto &m : g.members) calibrate(m, target_ns, cursor);
+    for (int r = 0; r < rounds; ++r)
+        for (auto &g : groups) {
+            const size_t k = g.members.size();
+            for (size_t j = 0; j < k; ++j) {
+                Member &m = g.members[(j + (size_t)r) % k];
+                for (long i = 0; i < m.batch; ++i) m.ns.push_back(timed(m.call, cursor++ % n));
+            }
+        }
+}
+
+// Cold: one call per simulated tick and member, after evicting the caches.
+void run_cold(std::vector<Group> &groups, int ticks, timing::Evictor &evictor)
+{
+    for (int t = 0; t < ticks; ++t)
+        for (auto &g : groups) {
+            const size_t k = g.members.size();
+            for (size_t j = 0; j < k; ++j) {
+                Member &m = g.members[(j + (size_t)t) % k];
+                evictor.evict();
+                m.ns.push_back(timed(m.call, (size_t)t % g_states.size()));
+            }
+        }
+}
+
+// 64 dependent register-register integer adds, 64 times: 4096 cycles at one add per cycle
+// (register operands: recent x86 cores fold dependent adds of an immediate at rename).
+constexpr double CLOCK_CYCLES = 4096.0;
+volatile uint64_t g_sink;
+void dependent_adds(size_t)
+{
+    uint64_t x = 0, one = 1;
+    for (int i = 0; i < 64; ++i) asm volatile(".rept 64\n\taddq %1, %0\n\t.endr" : "+r"(x) : "r"(one));
+    g_sink = x;
+}
+
+// The members of the fd, RK4 and control groups: the three columns (and CasADi's VM and MuJoCo
+// where given: the hot groups).
+std::vector<Group> function_groups(bool with_others)
+{
+    static double vdot[NV], out[NOUT], q[NV], v[NV];
+    std::vector<Group> groups;
+    Group fd{"fd", {}}, rk4{"rk4", {}};
+    for (const Column *c : COLUMNS) {
+        fd.members.push_back({c->name, [c](size_t k) {
+                                  const State &s = g_states[k];
+                                  c->fd(s.q, s.v, s.tau, vdot);
+                              }});
+        rk4.members.push_back({c->name, [c](size_t k) {
+                                   const State &s = g_states[k];
+                                   std::memcpy(q, s.q, sizeof q), std::memcpy(v, s.v, sizeof v);
+                                   c->rk4(q, v, s.tau, g_dt);
+                               }});
+    }
+    groups.push_back(fd);
+    groups.push_back(rk4);
+    for (int m = 0; m < FBM_N_MODES; ++m) {
+        Group g{std::string("ctrl_") + MODE_NAMES[m], {}};
+        for (const Column *c : COLUMNS)
+            g.members.push_back({c->name, [c, m](size_t k) { c->ctrl(m, g_states[k].law(), out); }});
+        if (with_others) g.members.push_back({"casadi_vm", [m](size_t k) { vm_ctrl(m, g_states[k], out); }});
+        groups.push_back(g);
+    }
+    return groups;
+}
+
+// ---- the closed loop ---------------------------------------------------------------------------
+// ctl_step + plant_rk4 of the scenario, one call = one 1 ms step; the run goes on from call to
+// call, restarted from the scenario's initial state after loop_steps steps.
+struct Loop {
+    sil_params_t sil;
+    long steps = 0, scenario_steps = 0, k = -1, faults = 0, run = 0;
+    double q[NV], v[NV], vdot[NV], tau[NA];
+
+    void step()
+    {
+        static const double q_rest[NV] = FBM_Q_REST;
+        if (k < 0 || k >= steps) {
+            if (k >= 0) ctl_terminate();
+            for (int i = 0; i < NV; ++i) {
+                q[i] = q_rest[i] + (i < NB ? sil.initial_deflection[i] : 0.0);
+                v[i] = vdot[i] = 0.0;
+            }
+            if (ctl_init(&sil.ctl, q) != CTL_OK) throw std::runtime_error("ctl_init failed");
+            k = 0;
+        }
+        const double t = (double)k * sil.ctl.dt;
+        if (ctl_step(t, q, v, vdot, tau, nullptr) >= CTL_ERR_FIRST) ++faults;
+        if (plant_rk4(q, v, tau, sil.ctl.dt, &sil.plant, vdot) != PLANT_OK) ++faults;
+        ++k, ++run;
+    }
+};
+Loop g_loop;
+
+void init_loop(const bench::Config &cfg, long loop_steps)
+{
+    char err[512];
+    if (sil_params_read(cfg.str("sil_params").c_str(), &g_loop.sil, err, sizeof err) != 0)
+        throw std::runtime_error(std::string("sil params: ") + err);
+    g_loop.scenario_steps = (long)std::floor((g_loop.sil.ctl.duration + g_loop.sil.rest) / g_loop.sil.ctl.dt + 0.5);
+    g_loop.steps = loop_steps <= 0 || loop_steps > g_loop.scenario_steps ? std::min(g_loop.scenario_steps, 2000L)
+                                                                          : loop_steps;
+}
+
+// ---- MuJoCo ------------------------------------------------------------------------------------
+struct Mujoco {
+    std::string status = "not built with MuJoCo", version;
+    bool ok = false;
+    std::vector<double> tau_all;  // per state, nv
+};
+Mujoco g_mujoco;
+
+#ifdef BENCH_WITH_MUJOCO
+typedef int (*eval_t)(const casadi_real **, casadi_real **, casadi_int *, casadi_real *, int);
+void generated_mass(const double *q, double *M)
+{
+    static const casadi_real *arg[FBM_ATLEAST1(FBM_SZ_ARG)];
+    static casadi_real *res[FBM_ATLEAST1(FBM_SZ_RES)], w[FBM_ATLEAST1(FBM_SZ_W)];
+    static casadi_int iw[FBM_ATLEAST1(FBM_SZ_IW)];
+    arg[0] = q, res[0] = M;
+    if (FBM_FN(mass)(arg, res, iw, w, 0) != 0) throw std::runtime_error("generated mass failed");
+}
+
+void init_mujoco(const bench::Config &cfg, std::map<std::string, double> &checks)
+{
+    const auto names = cfg.list("joint_names");
+    std::vector<const char *> cnames;
+    for (const auto &n : names) cnames.push_back(n.c_str());
+    const auto kb = cfg.nums("base_stiffness"), db = cfg.nums("base_damping"), dm = cfg.nums("arm_damping"),
+               qr = cfg.nums("q_rest"), g = cfg.nums("gravity");
+    std::vector<double> stiff(NV, 0.0), damp(NV, 0.0);
+    for (int i = 0; i < NB; ++i) stiff[i] = kb[i], damp[i] = db[i];
+    for (int i = 0; i < NA; ++i) damp[NB + i] = dm[i];
+    char err[1200];
+    if ((int)cnames.size() != NV) {
+        g_mujoco.status = "joint_names has the wrong length";
+        return;
+    }
+    if (mjb_init(cfg.str("urdf").c_str(), NV, cnames.data(), stiff.data(), qr.data(), damp.data(), g.data(), g_dt,
+                 err, (int)sizeof err) != 0) {
+        g_mujoco.status = err;
+        return;
+    }
+    g_mujoco.ok = true;
+    g_mujoco.status = "ok";
+    g_mujoco.version = mjb_version();
+    g_mujoco.tau_all.assign(g_states.size() * NV, 0.0);
+    double worst_m = 0.0, worst_s = 0.0, M1[NV * NV], M2[NV * NV];
+    for (size_t k = 0; k < g_states.size(); ++k) {
+        const State &s = g_states[k];
+        double *ta = &g_mujoco.tau_all[k * NV];
+        for (int i = 0; i < NA; ++i) ta[NB + i] = s.tau[i];
+        mjb_mass(s.q, M1);
+        generated_mass(s.q, M2);
+        worst_m = std::max(worst_m, rel_diff(M1, M2, NV * NV));
+        const Stepper mujoco = [ta](double *q, double *v, const State &st) { mjb_step(st.q, st.v, ta, q, v); };
+        const auto x1 = step_change(rk4_of(bench::GENERATED), s), x2 = step_change(mujoco, s);
+        worst_s = std::max(worst_s, rel_diff(x2.data(), x1.data(), 2 * NV));
+    }
+    checks["mass_mujoco_vs_generated"] = worst_m;
+    checks["rk4_step_mujoco_vs_generated"] = worst_s;
+}
+
+void add_mujoco(std::vector<Group> &groups)
+{
+    if (!g_mujoco.ok) return;
+    for (auto &g : groups)
+        if (g.name == "rk4")
+            g.members.push_back({"mujoco", [](size_t k) {
+                                     static double q[NV], v[NV];
+                                     const State &s = g_states[k];
+                                     mjb_step(s.q, s.v, &g_mujoco.tau_all[k * NV], q, v);
+                                 }});
+}
+#else
+void init_mujoco(const bench::Config &, std::map<std::string, double> &) {}
+void add_mujoco(std::vector<Group> &) {}
+#endif
 
 // ---- JSON ----------------------------------------------------------------------------------
 std::string num(double x)
@@ -287,293 +433,115 @@ std::string list(const std::vector<double> &x)
     return o + "]";
 }
 
-plant_limits_t g_no_limits = {1e300, 1e300};
+std::string groups_json(const std::vector<Group> &groups)
+{
+    std::ostringstream o;
+    o << "{";
+    for (size_t gi = 0; gi < groups.size(); ++gi) {
+        const Group &g = groups[gi];
+        o << (gi ? ",\n    " : "\n    ") << quote(g.name) << ": {";
+        for (size_t mi = 0; mi < g.members.size(); ++mi) {
+            const Member &m = g.members[mi];
+            const timing::Distribution d = timing::distribution(m.ns);
+            o << (mi ? ",\n      " : "\n      ") << quote(m.name) << ": {\"p50_ns\": " << num(d.p50)
+              << ", \"p90_ns\": " << num(d.p90) << ", \"p99_ns\": " << num(d.p99) << ", \"max_ns\": " << num(d.max)
+              << ", \"min_ns\": " << num(d.min) << ", \"mean_ns\": " << num(d.mean) << ", \"calls\": " << d.count
+              << ", \"batch\": " << m.batch << ", \"allocs_per_call\": " << num(m.allocs_per_call) << "}";
+        }
+        o << "}";
+    }
+    return o.str() + "\n  }";
+}
+
+void keep_only(std::vector<Group> &groups, const std::string &only)
+{
+    if (only.empty()) return;
+    std::vector<Group> kept;
+    const std::string names = "," + only + ",";
+    for (auto &g : groups)
+        if (names.find("," + g.name + ",") != std::string::npos) kept.push_back(std::move(g));
+    groups = std::move(kept);
+}
+
+Options parse(int argc, char **argv)
+{
+    Options o;
+    for (int i = 3; i + 1 < argc; i += 2) {
+        const std::string a = argv[i];
+        if (a == "--rounds") o.rounds = std::atoi(argv[i + 1]);
+        else if (a == "--target-ms") o.target_ms = std::atof(argv[i + 1]);
+        else if (a == "--cold-ticks") o.cold_ticks = std::atoi(argv[i + 1]);
+        else if (a == "--loop-steps") o.loop_steps = std::atol(argv[i + 1]);
+        else if (a == "--cpu") o.cpu = std::atoi(argv[i + 1]);
+        else if (a == "--only") o.only = argv[i + 1];
+        else throw std::invalid_argument("unknown option " + a);
+    }
+    return o;
+}
+
+const char *USAGE = "usage: bench_harness CONFIG OUT.json [--rounds N] [--target-ms T] [--cold-ticks C] "
+                    "[--loop-steps S] [--cpu K] [--only G,...]\n";
 
 } // namespace
 
 int main(int argc, char **argv)
 {
     if (argc < 3) {
-        std::cerr << "usage: bench_harness CONFIG OUT.json [--repeats N] [--target-ms T] [--loop-steps S] "
-                     "[--only G,...]\n";
+        std::cerr << USAGE;
         return 2;
     }
-    int repeats = 51;
-    double target_ms = 0.25;
-    long loop_steps = -1;
-    std::string only;  // comma-separated group names to time (e.g. for a profile); all if empty
-    for (int i = 3; i + 1 < argc; i += 2) {
-        const std::string a = argv[i];
-        if (a == "--repeats") repeats = std::atoi(argv[i + 1]);
-        else if (a == "--target-ms") target_ms = std::atof(argv[i + 1]);
-        else if (a == "--loop-steps") loop_steps = std::atol(argv[i + 1]);
-        else if (a == "--only") only = argv[i + 1];
-        else {
-            std::cerr << "unknown option " << a << "\n";
-            return 2;
-        }
-    }
     try {
+        const Options opt = parse(argc, argv);
+        const std::string pin_error = opt.cpu >= 0 ? timing::pin_to_cpu(opt.cpu) : "not requested";
         const bench::Config cfg = bench::Config::read(argv[1]);
         read_states(cfg.str("states"));
-        const size_t ns = g_states.size();
-        for (const Gen *g : {&G_MASS, &G_BIAS, &G_JE, &G_DETA, &G_FD, &G_CTRL[0], &G_CTRL[1], &G_CTRL[2]})
-            check_work(*g);
-        bench::pin_baseline::init(cfg);
-        for (int m = 0; m < 3; ++m) g_vm[m] = bench::vm::load(cfg.str(std::string("vm_ctrl_") + MODE_NAMES[m]));
+        g_dt = cfg.num("dt");
+        bench::check_work();
+        bench::expert::init(cfg);
+        for (int m = 0; m < FBM_N_MODES; ++m) g_vm[m] = bench::vm::load(cfg.str(std::string("vm_ctrl_") + MODE_NAMES[m]));
         if (plant_init() != PLANT_OK) throw std::runtime_error("plant_init failed");
-        const double dt = cfg.num("dt");
+        init_loop(cfg, opt.loop_steps);
+        g_ticks_per_ns = timing::ticks_per_ns();
 
-        std::map<std::string, double> checks;
-        std::vector<std::vector<double>> ctrl_outputs[3];
-        // ---- correctness: the same numbers -------------------------------------------------
-        {
-            double worst[16] = {0};
-            double M1[NV * NV], M2[NV * NV], b1[NV], b2[NV], J1[FBM_NT * NA], J2[FBM_NT * NA];
-            double o1[NOUT], o2[NOUT], o3[NOUT];
-            for (const State &s : g_states) {
-                gen_call(G_MASS, {s.q}, {M1});
-                bench::pin_baseline::mass(s.q, M2);
-                worst[0] = std::max(worst[0], rel_diff(M1, M2, NV * NV));
-                gen_call(G_BIAS, {s.q, s.v}, {b1});
-                bench::pin_baseline::bias(s.q, s.v, b2);
-                worst[1] = std::max(worst[1], rel_diff(b1, b2, NV));
-                gen_call(G_JE, {s.q}, {J1});
-                bench::pin_baseline::je(s.q, J2);
-                worst[2] = std::max(worst[2], rel_diff(J1, J2, FBM_NT * NA));
-                double d1 = 0.0;
-                gen_call(G_DETA, {s.q}, {&d1});
-                const double d2 = bench::pin_baseline::det_a(s.q);
-                worst[3] = std::max(worst[3], rel_diff(&d1, &d2, 1));
-                gen_call(G_FD, {s.q, s.v, s.tau}, {b1});
-                bench::pin_baseline::fd(s.q, s.v, s.tau, b2);
-                worst[4] = std::max(worst[4], rel_diff(b1, b2, NV));
-                double q1[NV], v1[NV], q2[NV], v2[NV], x1[2 * NV], x2[2 * NV];
-                std::memcpy(q1, s.q, sizeof q1), std::memcpy(v1, s.v, sizeof v1);
-                std::memcpy(q2, s.q, sizeof q2), std::memcpy(v2, s.v, sizeof v2);
-                plant_rk4(q1, v1, s.tau, dt, &g_no_limits, nullptr);
-                bench::pin_baseline::rk4(q2, v2, s.tau, dt);
-                // compare the change of the state over the step (the state itself hides it)
-                for (int i = 0; i < NV; ++i) {
-                    x1[i] = q1[i] - s.q[i], x1[NV + i] = v1[i] - s.v[i];
-                    x2[i] = q2[i] - s.q[i], x2[NV + i] = v2[i] - s.v[i];
-                }
-                worst[5] = std::max(worst[5], rel_diff(x1, x2, 2 * NV));
-                for (int m = 0; m < 3; ++m) {
-                    gen_ctrl(m, s, o1);
-                    bench::pin_baseline::ctrl(m, s.q, s.v, s.ref, s.mom, s.gains, s.vdb, o2);
-                    vm_ctrl(m, s, o3);
-                    worst[6 + m] = std::max(worst[6 + m], rel_diff_outputs(o1, o2));
-                    worst[9 + m] = std::max(worst[9 + m], rel_diff_outputs(o1, o3));
-                    ctrl_outputs[m].emplace_back(o1, o1 + NOUT);
-                }
-            }
-            checks["mass_generated_vs_pinocchio"] = worst[0];
-            checks["bias_generated_vs_pinocchio"] = worst[1];
-            checks["Je_generated_vs_pinocchio"] = worst[2];
-            checks["detA_generated_vs_pinocchio"] = worst[3];
-            checks["fd_generated_vs_pinocchio"] = worst[4];
-            checks["rk4_step_generated_vs_pinocchio"] = worst[5];
-            for (int m = 0; m < 3; ++m) {
-                checks[std::string("ctrl_") + MODE_NAMES[m] + "_generated_vs_pinocchio"] = worst[6 + m];
-                checks[std::string("ctrl_") + MODE_NAMES[m] + "_generated_vs_casadi_vm"] = worst[9 + m];
-            }
-        }
+        std::vector<std::vector<double>> ctrl_outputs[FBM_N_MODES];
+        std::map<std::string, double> checks = same_numbers(ctrl_outputs);
+        init_mujoco(cfg, checks);
 
-        // ---- MuJoCo --------------------------------------------------------------------------
-        std::string mujoco_status = "not built with MuJoCo";
-        std::string mujoco_version;
-        bool have_mujoco = false;
-        std::vector<double> tau_all_store(ns * NV, 0.0);
-#ifdef BENCH_WITH_MUJOCO
-        {
-            const auto names = cfg.list("joint_names");
-            std::vector<const char *> cnames;
-            for (const auto &n : names) cnames.push_back(n.c_str());
-            const auto kb = cfg.nums("base_stiffness"), db = cfg.nums("base_damping"),
-                       dm = cfg.nums("arm_damping"), qr = cfg.nums("q_rest"), g = cfg.nums("gravity");
-            std::vector<double> stiff(NV, 0.0), damp(NV, 0.0);
-            for (int i = 0; i < NB; ++i) stiff[i] = kb[i], damp[i] = db[i];
-            for (int i = 0; i < NA; ++i) damp[NB + i] = dm[i];
-            char err[1200];
-            if ((int)cnames.size() != NV) {
-                mujoco_status = "joint_names has the wrong length";
-            } else if (mjb_init(cfg.str("urdf").c_str(), NV, cnames.data(), stiff.data(), qr.data(), damp.data(),
-                                g.data(), dt, err, (int)sizeof err) != 0) {
-                mujoco_status = err;
-            } else {
-                have_mujoco = true;
-                mujoco_status = "ok";
-                mujoco_version = mjb_version();
-                double worst_m = 0.0, worst_s = 0.0, M1[NV * NV], M2[NV * NV];
-                for (size_t k = 0; k < ns; ++k) {
-                    const State &s = g_states[k];
-                    double *ta = &tau_all_store[k * NV];
-                    for (int i = 0; i < NA; ++i) ta[NB + i] = s.tau[i];
-                    mjb_mass(s.q, M1);
-                    gen_call(G_MASS, {s.q}, {M2});
-                    worst_m = std::max(worst_m, rel_diff(M1, M2, NV * NV));
-                    double q1[NV], v1[NV], q2[NV], v2[NV], x1[2 * NV], x2[2 * NV];
-                    std::memcpy(q1, s.q, sizeof q1), std::memcpy(v1, s.v, sizeof v1);
-                    plant_rk4(q1, v1, s.tau, dt, &g_no_limits, nullptr);
-                    mjb_step(s.q, s.v, ta, q2, v2);
-                    for (int i = 0; i < NV; ++i) {
-                        x1[i] = q1[i] - s.q[i], x1[NV + i] = v1[i] - s.v[i];
-                        x2[i] = q2[i] - s.q[i], x2[NV + i] = v2[i] - s.v[i];
-                    }
-                    worst_s = std::max(worst_s, rel_diff(x2, x1, 2 * NV));
-                }
-                checks["mass_mujoco_vs_generated"] = worst_m;
-                checks["rk4_step_mujoco_vs_generated"] = worst_s;
-            }
-        }
-#endif
+        std::vector<Group> hot = function_groups(true);
+        add_mujoco(hot);
+        hot.push_back({"closed_loop", {{"generated", [](size_t) { g_loop.step(); }}}});
+        hot.push_back({"clock", {{"dependent_adds_4096", dependent_adds}}});
+        keep_only(hot, opt.only);
+        run_hot(hot, opt.rounds, opt.target_ms * 1e6);
+        std::vector<Group> cold = function_groups(false);
+        keep_only(cold, opt.only);
+        timing::Evictor evictor;
+        run_cold(cold, opt.cold_ticks, evictor);
 
-        // ---- timing ------------------------------------------------------------------------
-        const double target_ns = target_ms * 1e6;
-        std::vector<Group> groups;
-        auto add = [&](const std::string &name, std::vector<Member> members) {
-            groups.push_back(Group{name, std::move(members)});
-        };
-        static double M[NV * NV], b[NV], J[FBM_NT * NA], d, out[NOUT];
-        add("clock", {{"dependent_add_x64", clock_sampler()}});
-        add("mass", {{"generated", over_states([](const State &s) { gen_call(G_MASS, {s.q}, {M}); })},
-                     {"pinocchio", over_states([](const State &s) { bench::pin_baseline::mass(s.q, M); })}});
-        add("bias", {{"generated", over_states([](const State &s) { gen_call(G_BIAS, {s.q, s.v}, {b}); })},
-                     {"pinocchio", over_states([](const State &s) { bench::pin_baseline::bias(s.q, s.v, b); })}});
-        add("Je", {{"generated", over_states([](const State &s) { gen_call(G_JE, {s.q}, {J}); })},
-                   {"pinocchio", over_states([](const State &s) { bench::pin_baseline::je(s.q, J); })}});
-        add("detA", {{"generated", over_states([](const State &s) { gen_call(G_DETA, {s.q}, {&d}); })},
-                     {"pinocchio", over_states([](const State &s) { d = bench::pin_baseline::det_a(s.q); })}});
-        add("fd", {{"generated", over_states([](const State &s) { gen_call(G_FD, {s.q, s.v, s.tau}, {b}); })},
-                   {"pinocchio",
-                    over_states([](const State &s) { bench::pin_baseline::fd(s.q, s.v, s.tau, b); })}});
-        for (int m = 0; m < 3; ++m) {
-            add(std::string("ctrl_") + MODE_NAMES[m],
-                {{"generated", over_states([m](const State &s) { gen_ctrl(m, s, out); })},
-                 {"pinocchio", over_states([m](const State &s) {
-                      bench::pin_baseline::ctrl(m, s.q, s.v, s.ref, s.mom, s.gains, s.vdb, out);
-                  })},
-                 {"casadi_vm", over_states([m](const State &s) { vm_ctrl(m, s, out); })},
-                 {"clock", clock_sampler()}});
-        }
-        {
-            std::vector<Member> rk4 = {
-                {"generated", over_states([dt](const State &s) {
-                     double q[NV], v[NV];
-                     std::memcpy(q, s.q, sizeof q), std::memcpy(v, s.v, sizeof v);
-                     plant_rk4(q, v, s.tau, dt, &g_no_limits, nullptr);
-                     b[0] = q[0];
-                 })},
-                {"pinocchio", over_states([dt](const State &s) {
-                     double q[NV], v[NV];
-                     std::memcpy(q, s.q, sizeof q), std::memcpy(v, s.v, sizeof v);
-                     bench::pin_baseline::rk4(q, v, s.tau, dt);
-                     b[0] = q[0];
-                 })}};
-#ifdef BENCH_WITH_MUJOCO
-            if (have_mujoco) {
-                const double *ta = tau_all_store.data();
-                rk4.push_back({"mujoco", over_states([ta](const State &s) {
-                                   const size_t k = (size_t)(&s - g_states.data());
-                                   double q[NV], v[NV];
-                                   mjb_step(s.q, s.v, ta + k * NV, q, v);
-                                   b[0] = q[0];
-                               })});
-            }
-#endif
-            add("rk4", rk4);
-        }
-        // closed loop: ctl_step + plant_rk4 of the scenario, one call = one 1 ms step. The run
-        // goes on from sample to sample (restarted from the scenario's initial state after
-        // loop_steps steps), so the samples cover the first loop_steps steps of the scenario.
-        static sil_params_t sil;
-        char err[512];
-        if (sil_params_read(cfg.str("sil_params").c_str(), &sil, err, sizeof err) != 0)
-            throw std::runtime_error(std::string("sil params: ") + err);
-        const long scenario_steps = (long)std::floor((sil.ctl.duration + sil.rest) / sil.ctl.dt + 0.5);
-        if (loop_steps <= 0 || loop_steps > scenario_steps) loop_steps = std::min(scenario_steps, 2000L);
-        static long loop_faults = 0, loop_k = -1, loop_limit = 0, loop_steps_run = 0;
-        loop_limit = loop_steps;
-        {
-            static const double q_rest[NV] = FBM_Q_REST;
-            static double q[NV], v[NV], vdot[NV], tau[NA];
-            Member loop{"closed_loop", [](long steps) {
-                            double el = 0.0;
-                            long done = 0;
-                            while (done < steps) {
-                                if (loop_k < 0 || loop_k >= loop_limit) {
-                                    if (loop_k >= 0) ctl_terminate();
-                                    for (int i = 0; i < NV; ++i) {
-                                        q[i] = q_rest[i] + (i < NB ? sil.initial_deflection[i] : 0.0);
-                                        v[i] = vdot[i] = 0.0;
-                                    }
-                                    if (ctl_init(&sil.ctl, q) != CTL_OK) throw std::runtime_error("ctl_init failed");
-                                    loop_k = 0;
-                                }
-                                const long chunk = std::min(steps - done, loop_limit - loop_k);
-                                const double t0 = now_ns();
-                                for (long k = 0; k < chunk; ++k, ++loop_k) {
-                                    const double t = (double)loop_k * sil.ctl.dt;
-                                    if (ctl_step(t, q, v, vdot, tau, nullptr) >= CTL_ERR_FIRST) ++loop_faults;
-                                    if (plant_rk4(q, v, tau, sil.ctl.dt, &sil.plant, vdot) != PLANT_OK) ++loop_faults;
-                                }
-                                el += now_ns() - t0;
-                                done += chunk;
-                            }
-                            loop_steps_run += steps;
-                            return el / (double)steps;
-                        }};
-            add("closed_loop", {loop});
-        }
-
-        if (!only.empty()) {
-            std::vector<Group> kept;
-            const std::string list = "," + only + ",";
-            for (auto &g : groups)
-                if (list.find("," + g.name + ",") != std::string::npos) kept.push_back(std::move(g));
-            groups = std::move(kept);
-        }
-        run_groups(groups, repeats, target_ns);
-
-        // ---- report ------------------------------------------------------------------------
         std::ostringstream o;
         o << "{\n  \"model\": " << quote(FBM_MODEL_NAME) << ",\n";
-        o << "  \"repeats\": " << repeats << ",\n  \"target_ms\": " << num(target_ms) << ",\n";
-        o << "  \"states\": " << ns << ",\n  \"dt\": " << num(dt) << ",\n";
-        o << "  \"pinocchio_baseline\": " << quote(bench::pin_baseline::describe()) << ",\n";
+        o << "  \"rounds\": " << opt.rounds << ",\n  \"target_ms\": " << num(opt.target_ms) << ",\n";
+        o << "  \"cold_ticks\": " << opt.cold_ticks << ",\n  \"evicted_bytes\": " << evictor.bytes() << ",\n";
+        o << "  \"states\": " << g_states.size() << ",\n  \"dt\": " << num(g_dt) << ",\n";
+        o << "  \"cpu\": " << (pin_error.empty() ? std::to_string(opt.cpu) : "null") << ",\n";
+        o << "  \"pin_error\": " << (pin_error.empty() ? "null" : quote(pin_error)) << ",\n";
+        o << "  \"ticks_per_ns\": " << num(g_ticks_per_ns) << ",\n";
+        o << "  \"clock_cycles_per_call\": " << num(CLOCK_CYCLES) << ",\n";
+        o << "  \"expert_baseline\": " << quote(bench::expert::describe()) << ",\n";
         o << "  \"casadi_version\": " << quote(bench::vm::version()) << ",\n";
-        o << "  \"vm_n_instructions\": {";
-        for (int m = 0; m < 3; ++m)
-            o << (m ? ", " : "") << quote(std::string("ctrl_") + MODE_NAMES[m]) << ": "
-              << bench::vm::n_instructions(g_vm[m]);
-        o << "},\n";
-        o << "  \"mujoco\": {\"status\": " << quote(mujoco_status) << ", \"version\": "
-          << (mujoco_version.empty() ? "null" : quote(mujoco_version)) << "},\n";
-        o << "  \"closed_loop\": {\"steps\": " << loop_steps << ", \"scenario_steps\": " << scenario_steps
-          << ", \"steps_run\": " << loop_steps_run << ", \"faults\": " << loop_faults << "},\n";
+        o << "  \"mujoco\": {\"status\": " << quote(g_mujoco.status) << ", \"version\": "
+          << (g_mujoco.version.empty() ? "null" : quote(g_mujoco.version)) << "},\n";
+        o << "  \"closed_loop\": {\"steps\": " << g_loop.steps << ", \"scenario_steps\": " << g_loop.scenario_steps
+          << ", \"steps_run\": " << g_loop.run << ", \"faults\": " << g_loop.faults << "},\n";
         o << "  \"checks\": {";
         bool first = true;
         for (const auto &kv : checks) {
             o << (first ? "\n    " : ",\n    ") << quote(kv.first) << ": " << num(kv.second);
             first = false;
         }
-        o << "\n  },\n  \"groups\": {";
-        for (size_t gi = 0; gi < groups.size(); ++gi) {
-            const Group &g = groups[gi];
-            o << (gi ? ",\n    " : "\n    ") << quote(g.name) << ": {";
-            for (size_t mi = 0; mi < g.members.size(); ++mi) {
-                const Member &m = g.members[mi];
-                o << (mi ? ",\n      " : "\n      ") << quote(m.name) << ": {\"median_ns\": " << num(median(m.samples))
-                  << ", \"min_ns\": " << num(*std::min_element(m.samples.begin(), m.samples.end()))
-                  << ", \"max_ns\": " << num(*std::max_element(m.samples.begin(), m.samples.end()))
-                  << ", \"iters\": " << m.iters << ", \"allocs_per_call\": " << num(m.allocs_per_call)
-                  << ", \"samples_ns\": " << list(m.samples) << "}";
-            }
-            o << "}";
-        }
-        o << "\n  },\n  \"ctrl_outputs\": {";
-        for (int m = 0; m < 3; ++m) {
+        o << "\n  },\n  \"hot\": " << groups_json(hot) << ",\n  \"cold\": " << groups_json(cold) << ",\n";
+        o << "  \"ctrl_outputs\": {";
+        for (int m = 0; m < FBM_N_MODES; ++m) {
             o << (m ? ",\n    " : "\n    ") << quote(std::string("ctrl_") + MODE_NAMES[m]) << ": [";
             for (size_t k = 0; k < ctrl_outputs[m].size(); ++k) o << (k ? ", " : "") << list(ctrl_outputs[m][k]);
             o << "]";
@@ -585,6 +553,9 @@ int main(int argc, char **argv)
 #ifdef BENCH_WITH_MUJOCO
         mjb_free();
 #endif
+    } catch (const std::invalid_argument &e) {
+        std::cerr << "bench_harness: " << e.what() << "\n" << USAGE;
+        return 2;
     } catch (const std::exception &e) {
         std::cerr << "bench_harness: " << e.what() << "\n";
         return 1;

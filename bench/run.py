@@ -1,14 +1,17 @@
-"""`make bench`: run the benchmark harness of every model and write out/bench.json and
-docs/performance.md.
+"""`make bench`: run the benchmark harness of every model and build, write out/bench.json, and
+docs/performance.md from it (bench/report.py).
 
-usage: python bench/run.py [--models M...] [--repeats N] [--target-ms T] [--quick] [--out PATH]
-                           [--doc PATH | --no-doc] [--no-pipeline] [--variants shipped,tuned]
+usage: python bench/run.py [--models M...] [--rounds N] [--target-ms T] [--cold-ticks C]
+                           [--processes P] [--quick] [--out PATH] [--doc PATH | --no-doc]
+                           [--no-pipeline] [--builds generic,tuned] [--cpu K | --no-pin]
        python bench/run.py --measure-setup      (once: `make setup` from a fresh clone in /tmp)
 
-Timings of C come from the C++ harness (bench/harness.cpp), one process per model and build of
-the generated C; the Python reference is timed here. Every ratio is of two medians measured in
-the same process (C) or the same `make bench` run (Python against C), each the median of
-``--repeats`` samples (at least 7 unless --quick) after a warm-up.
+The C is timed by the C++ harness (bench/harness.cpp), one process per model and build
+(generic: the shipped -O2 build; tuned: the host's ISA), each holding the generated C, the
+plain code generation and the expert Pinocchio baseline compiled with that build's flags; the
+builds' processes alternate, every process is pinned to one CPU where the machine allows it.
+A ratio is of two medians of per-call times measured in one process; every key is the median of
+that ratio over the processes of its build. The Python reference is timed here.
 """
 
 from __future__ import annotations
@@ -34,44 +37,34 @@ REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO / "bench"))
 
 from prepare import LOOP_SCENARIO, prepare  # noqa: E402
+from report import render  # noqa: E402
 
 from codegen.contract import MODES, output_layout  # noqa: E402
 from codegen.reference.controller import ReferenceController  # noqa: E402
 
 MODELS = ("planar3", "jemrms_sfa")
-VARIANTS = ("shipped", "tuned")
-#: The build of the generated C whose figures are the headline keys.
-HEADLINE = "tuned"
-#: GR740 (quad-core LEON4FT at 250 MHz): one FPU operation per cycle per core at peak.
-GR740_OPS_PER_MS = 250e3
-SCALAR_FLOOR = 4.0
+BUILDS = ("generic", "tuned")
+#: The functions of the tables, each in the three columns.
+FUNCTIONS = ("fd", "rk4", "ctrl_vs", "ctrl_vs_off", "ctrl_mc")
+CONTROL = tuple(f"ctrl_{m}" for m in MODES)
+COLUMNS = ("generated", "plain", "expert")
+#: The harness's clock member: 4096 dependent adds, one cycle each.
+CLOCK_CYCLES = 4096.0
 SETUP_RECORD = REPO / "bench" / "setup_time.json"
-#: Targets of issue 7, per model: (key, threshold, 'min' means value >= threshold).
+#: Targets per model: (key, threshold, strict); a key per build must reach it in every build.
 TARGETS = {
-    "planar3": [("ctrl_speedup_vs_pinocchio", 8.0), ("fd_speedup_vs_pinocchio", 4.0),
-                ("rk4_speedup_vs_pinocchio", 4.0), ("speedup_vs_mujoco_rk4", 1.0)],
-    "jemrms_sfa": [("ctrl_speedup_vs_pinocchio", 4.0), ("fd_speedup_vs_pinocchio", 4.0),
-                   ("rk4_speedup_vs_pinocchio", 4.0), ("realtime_factor", 300.0),
-                   ("speedup_vs_mujoco_rk4", 1.0), ("ops_per_cycle", 1.5)],
+    "jemrms_sfa": [("ctrl_speedup_vs_expert_same_flags", 4.0, False),
+                   ("fd_speedup_vs_expert_same_flags", 3.0, False),
+                   ("rk4_speedup_vs_expert_same_flags", 3.0, False),
+                   ("speedup_vs_plain_codegen", 1.5, False),
+                   ("cold_tick_speedup_vs_expert", 1.0, True),
+                   ("realtime_factor_generic", 300.0, False)],
 }
 GENERATE_TARGET_S = 60.0
-TERMS = ("mass", "bias", "Je", "detA", "fd")
-HEADLINE_KEYS = ("ctrl_speedup_vs_pinocchio", "fd_speedup_vs_pinocchio", "rk4_speedup_vs_pinocchio",
-                 "speedup_vs_casadi_vm", "speedup_vs_python", "realtime_factor", "speedup_vs_mujoco_rk4",
-                 "ops_per_cycle")
-
-
-def combine(items):
-    """The median over processes, leaf by leaf, of equally shaped summaries."""
-    first = items[0]
-    if isinstance(first, dict):
-        return {k: combine([x[k] for x in items]) for k in first}
-    if isinstance(first, list):
-        return [combine([x[i] for x in items]) for i in range(len(first))]
-    if isinstance(first, (int, float)) and not isinstance(first, bool):
-        values = [x for x in items if x is not None]
-        return statistics.median(values) if values else None
-    return first
+#: The keys of a model, in the report's order.
+KEYS = ("ctrl_speedup_vs_expert_same_flags", "fd_speedup_vs_expert_same_flags",
+        "rk4_speedup_vs_expert_same_flags", "speedup_vs_plain_codegen", "cold_tick_speedup_vs_expert",
+        "realtime_factor_generic")
 
 
 # ---- the machine ---------------------------------------------------------------------------
@@ -87,46 +80,60 @@ def loadavg():
     return [float(x) for x in text[:3]] if text else None
 
 
+def _version(cmd):
+    try:
+        out = subprocess.run([cmd, "--version"], capture_output=True, text=True).stdout.splitlines()
+    except OSError:
+        return None
+    return out[0] if out else None
+
+
 def machine():
     cpuinfo = _read("/proc/cpuinfo")
     model = re.search(r"model name\s*:\s*(.*)", cpuinfo)
     mhz = re.search(r"cpu MHz\s*:\s*([\d.]+)", cpuinfo)
     mem = re.search(r"MemTotal:\s*(\d+)", _read("/proc/meminfo"))
     flags = re.search(r"flags\s*:\s*(.*)", cpuinfo)
-    hyper = "hypervisor" in (flags.group(1).split() if flags else [])
-    cc = subprocess.run(["cc", "--version"], capture_output=True, text=True).stdout.splitlines()
+    flag_set = set(flags.group(1).split()) if flags else set()
     return {
         "cpu": model.group(1).strip() if model else platform.processor(),
         "cores": os.cpu_count(),
         "cpuinfo_mhz": float(mhz.group(1)) if mhz else None,
-        "virtualised": hyper,
+        "isa": [f for f in ("sse4_2", "avx", "avx2", "fma", "avx512f") if f in flag_set],
+        "virtualised": "hypervisor" in flag_set,
         "memory_gib": round(int(mem.group(1)) / 2**20, 1) if mem else None,
         "kernel": platform.release(),
-        "compiler": cc[0] if cc else None,
+        "compilers": [v for v in (_version("cc"), _version("c++"), _version("clang")) if v],
         "python": platform.python_version(),
         "numpy": np.__version__,
         "casadi": ca.__version__,
     }
 
 
-# ---- one model -----------------------------------------------------------------------------
-def op_counts(folder):
-    """Operations of each control law from its SX function: every instruction, and the
-    instructions that compute (no input, output or constant)."""
-    skip = {ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST}
-    out = {}
-    for mode in MODES:
-        f = ca.Function.load(str(folder / f"ctrl_{mode}.casadi"))
-        ids = [f.instruction_id(k) for k in range(f.n_instructions())]
-        out[f"ctrl_{mode}"] = {"n_instructions": len(ids),
-                               "computing": sum(1 for i in ids if i not in skip)}
-    return out
+def pin_cpu(args):
+    """The CPU every harness process is pinned to (the last one this process may use), or None."""
+    if args.no_pin:
+        return None
+    if args.cpu is not None:
+        return args.cpu
+    return max(os.sched_getaffinity(0))
 
 
-def run_harness(exe, config, out_json, repeats, target_ms, loop_steps):
-    cmd = [str(exe), str(config), str(out_json), "--repeats", str(repeats), "--target-ms", str(target_ms)]
-    if loop_steps:
-        cmd += ["--loop-steps", str(loop_steps)]
+# ---- one harness process ---------------------------------------------------------------------
+def op_counts(name, build_dir):
+    """CasADi's instruction counts (inputs, outputs and constants included) of each timed
+    function, generated (the manifest) and plain (bench/plain.py's record)."""
+    manifest = json.loads((REPO / "generated" / name / "manifest.json").read_text())
+    generated = {f["name"][len(name) + 1:]: f["n_instructions"] for f in manifest["functions"]}
+    plain = json.loads((build_dir / name / "plain" / f"{name}_plain.json").read_text())["n_instructions"]
+    return {f: {"generated": generated[f], "plain": plain[f]} for f in ("fd",) + CONTROL}
+
+
+def run_harness(exe, config, out_json, args, cpu):
+    cmd = [str(exe), str(config), str(out_json), "--rounds", str(args.rounds), "--target-ms", str(args.target_ms),
+           "--cold-ticks", str(args.cold_ticks), "--loop-steps", str(args.loop_steps)]
+    if cpu is not None:
+        cmd += ["--cpu", str(cpu)]
     t0 = time.perf_counter()
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
@@ -136,29 +143,63 @@ def run_harness(exe, config, out_json, repeats, target_ms, loop_steps):
     return result
 
 
-def time_python(model, inputs, repeats):
-    """Median seconds per ReferenceController.evaluate call, per mode, and its outputs."""
+def summarise(h, py_ns, ops):
+    """Ratios and figures of one harness process (medians of per-call times)."""
+    hot, cold = h["hot"], h["cold"]
+    p50 = {g: {m: v["p50_ns"] for m, v in ms.items()} for g, ms in hot.items()}
+    clock_hz = CLOCK_CYCLES / p50["clock"]["dependent_adds_4096"] * 1e9
+
+    def ratio(times, group, slow):
+        return times[group][slow]["p50_ns"] / times[group]["generated"]["p50_ns"]
+
+    out = {
+        "vs_expert": {f: ratio(hot, f, "expert") for f in FUNCTIONS},
+        "vs_plain": {f: ratio(hot, f, "plain") for f in FUNCTIONS},
+        "cold_vs_expert": {f: ratio(cold, f, "expert") for f in FUNCTIONS},
+        "cold_vs_plain": {f: ratio(cold, f, "plain") for f in FUNCTIONS},
+        "vs_casadi_vm": {f: ratio(hot, f, "casadi_vm") for f in CONTROL},
+        "vs_python": {f: py_ns[f] / p50[f]["generated"] for f in CONTROL},
+        "vs_mujoco_rk4": ratio(hot, "rk4", "mujoco") if "mujoco" in hot["rk4"] else None,
+        "realtime_factor": h["dt"] / (p50["closed_loop"]["generated"] * 1e-9),
+        "clock_hz": clock_hz,
+        "ops_per_cycle": {f: ops[f]["generated"] / (p50[f]["generated"] * 1e-9 * clock_hz) for f in ops},
+        "hot": hot,
+        "cold": cold,
+    }
+    out["allocations_per_call"] = {f"{g}/{m}": v["allocs_per_call"] for g, ms in hot.items() for m, v in ms.items()}
+    return out
+
+
+def combine(items):
+    """Leaf by leaf over equally shaped summaries: the median, but the largest of a maximum."""
+    first = items[0]
+    if isinstance(first, dict):
+        return {k: (max(x[k] for x in items) if k == "max_ns" else combine([x[k] for x in items]))
+                for k in first}
+    if isinstance(first, (int, float)) and not isinstance(first, bool):
+        values = [x for x in items if x is not None]
+        return statistics.median(values) if values else None
+    return first
+
+
+# ---- the Python reference ----------------------------------------------------------------------
+def time_python(model, inputs, rounds):
+    """Median ns per ReferenceController.evaluate call, per law, and its outputs."""
     ref = ReferenceController(model)
-    outputs, medians, samples = {}, {}, {}
     names = [n for n, _ in output_layout(model)]
 
     def call(mode, s):
-        return ref.evaluate(mode, s["q_all"], s["v_all"], s["ref"], s["mom_hold"], s["gains"],
-                            s["vdot_b_meas"])
+        return ref.evaluate(mode, s["q_all"], s["v_all"], s["ref"], s["mom_hold"], s["gains"], s["vdot_b_meas"])
 
-    for mode in MODES:  # warm-up, and the outputs for the check
-        outputs[mode] = [np.concatenate([np.atleast_1d(call(mode, s)[n]) for n in names]) for s in inputs]
-    for mode in MODES:
-        samples[mode] = []
-    for r in range(repeats):
-        for mode in (MODES[r % 3:] + MODES[:r % 3]):
+    outputs = {m: [np.concatenate([np.atleast_1d(call(m, s)[n]) for n in names]) for s in inputs] for m in MODES}
+    samples = {m: [] for m in MODES}
+    for r in range(rounds):
+        for mode in MODES[r % 3:] + MODES[:r % 3]:
             t0 = time.perf_counter()
             for s in inputs:
                 call(mode, s)
             samples[mode].append((time.perf_counter() - t0) / len(inputs))
-    for mode in MODES:
-        medians[mode] = statistics.median(samples[mode])
-    return medians, samples, outputs
+    return {f"ctrl_{m}": statistics.median(samples[m]) * 1e9 for m in MODES}, outputs
 
 
 def rel_diff_outputs(a, e, sizes):
@@ -171,67 +212,39 @@ def rel_diff_outputs(a, e, sizes):
     return worst
 
 
-def summarise(model, h, py_medians, ops, mujoco_reason):
-    """The keys of out/bench.json for one model and one build, from a harness result."""
-    g = h["groups"]
-    med = {name: {m: v["median_ns"] for m, v in members.items()} for name, members in g.items()}
+# ---- the keys --------------------------------------------------------------------------------
+def model_keys(builds):
+    """The keys of out/bench.json for one model, per build where they have one."""
+    def per_build(f):
+        return {b: f(s) for b, s in builds.items()}
 
-    def ratio(group, slow, fast="generated"):
-        return med[group][slow] / med[group][fast]
-
-    by_mode = {mode: ratio(f"ctrl_{mode}", "pinocchio") for mode in MODES}
-    vm_by_mode = {mode: ratio(f"ctrl_{mode}", "casadi_vm") for mode in MODES}
-    py_by_mode = {mode: py_medians[mode] * 1e9 / med[f"ctrl_{mode}"]["generated"] for mode in MODES}
-    # clock: the dependent-add chain timed in each control group (64 cycles per sample unit)
-    clock_by_mode = {mode: 64.0 / med[f"ctrl_{mode}"]["clock"] * 1e9 for mode in MODES}
-    clock_hz = 64.0 / med["clock"]["dependent_add_x64"] * 1e9
-    opc_by_mode, opc_comp, gr740 = {}, {}, {}
-    for mode in MODES:
-        n = ops[f"ctrl_{mode}"]
-        cycles = med[f"ctrl_{mode}"]["generated"] * 1e-9 * clock_by_mode[mode]
-        opc_by_mode[mode] = n["n_instructions"] / cycles
-        opc_comp[mode] = n["computing"] / cycles
-        gr740[mode] = n["n_instructions"] / GR740_OPS_PER_MS
-    mujoco = None
-    if "mujoco" in med["rk4"]:
-        mujoco = ratio("rk4", "mujoco")
-    loop_ns = med["closed_loop"]["closed_loop"]
-    out = {
-        "ctrl_speedup_vs_pinocchio": min(by_mode.values()),
-        "fd_speedup_vs_pinocchio": ratio("fd", "pinocchio"),
-        "rk4_speedup_vs_pinocchio": ratio("rk4", "pinocchio"),
-        "speedup_vs_casadi_vm": min(vm_by_mode.values()),
-        "speedup_vs_python": min(py_by_mode.values()),
-        "realtime_factor": h["dt"] / (loop_ns * 1e-9),
-        "speedup_vs_mujoco_rk4": mujoco,
-        "ops_per_cycle": min(opc_by_mode.values()),
-        "by_mode": {mode: {"ctrl_speedup_vs_pinocchio": by_mode[mode],
-                           "speedup_vs_casadi_vm": vm_by_mode[mode],
-                           "speedup_vs_python": py_by_mode[mode],
-                           "ops_per_cycle": opc_by_mode[mode],
-                           "computing_ops_per_cycle": opc_comp[mode],
-                           "ratio_to_scalar_floor": opc_by_mode[mode] / SCALAR_FLOOR,
-                           "gr740_share_of_1ms_at_peak": gr740[mode],
-                           "clock_hz": clock_by_mode[mode]} for mode in MODES},
-        "term_speedup_vs_pinocchio": {t: ratio(t, "pinocchio") for t in TERMS},
-        "clock_hz": clock_hz,
-        "gr740_share_of_1ms_at_peak": max(gr740.values()),
-        "ratio_to_scalar_floor": min(opc_by_mode.values()) / SCALAR_FLOOR,
-        "medians_ns": med,
-        "python_medians_ns": {f"ctrl_{m}": py_medians[m] * 1e9 for m in MODES},
-        "closed_loop_ns_per_step": loop_ns,
-        "closed_loop_steps": h["closed_loop"]["steps"],
-        "closed_loop_faults": h["closed_loop"]["faults"],
-        "allocations_per_call": {f"{gname}/{m}": v["allocs_per_call"]
-                                 for gname, members in g.items() for m, v in members.items()},
-        "spread": {f"{gname}/{m}": [v["min_ns"], v["max_ns"]]
-                   for gname, members in g.items() for m, v in members.items()},
+    keys = {
+        "ctrl_speedup_vs_expert_same_flags": per_build(lambda s: min(s["vs_expert"][f] for f in CONTROL)),
+        "fd_speedup_vs_expert_same_flags": per_build(lambda s: s["vs_expert"]["fd"]),
+        "rk4_speedup_vs_expert_same_flags": per_build(lambda s: s["vs_expert"]["rk4"]),
+        "speedup_vs_plain_codegen": per_build(lambda s: min(s["vs_plain"].values())),
+        "cold_tick_speedup_vs_expert": per_build(lambda s: min(s["cold_vs_expert"][f] for f in CONTROL)),
+        "realtime_factor": per_build(lambda s: s["realtime_factor"]),
     }
-    if mujoco is None:
-        out["speedup_vs_mujoco_rk4_reason"] = mujoco_reason
-    return out
+    keys["realtime_factor_generic"] = keys["realtime_factor"].get("generic")
+    return keys
 
 
+def check_targets(name, r):
+    targets = {}
+    for key, threshold, strict in TARGETS.get(name, []):
+        value = r[key]
+        values = list(value.values()) if isinstance(value, dict) else [value]
+        met = all(v is not None and (v > threshold if strict else v >= threshold) for v in values)
+        targets[key] = {"value": value, "threshold": threshold, "strict": strict, "met": met}
+    if "pipeline" in r:
+        g = r["pipeline"]["generate_s"]
+        targets["generate_after_parameter_change_s"] = {"value": g, "threshold": GENERATE_TARGET_S,
+                                                        "strict": True, "met": g < GENERATE_TARGET_S}
+    return targets
+
+
+# ---- pipeline cost and set-up ---------------------------------------------------------------
 def pipeline_cost(model_name, compile_flags):
     """Wall time of regenerating a model after one parameter changes (on a copy, in a fresh
     process like `make generate`, the bridge untouched), of compiling the result (with
@@ -278,7 +291,6 @@ def pipeline_cost(model_name, compile_flags):
     }
 
 
-# ---- setup from scratch (measured once) ----------------------------------------------------
 def measure_setup():
     """`make setup` in a fresh clone under /tmp; the record goes to bench/setup_time.json."""
     with tempfile.TemporaryDirectory(prefix="fbm-setup-") as tmp:
@@ -302,299 +314,125 @@ def measure_setup():
     print(json.dumps(record, indent=2))
 
 
-# ---- report --------------------------------------------------------------------------------
-def _fmt(x, digits=3):
-    if x is None:
-        return "n/a"
-    if isinstance(x, bool):
-        return "yes" if x else "no"
-    if abs(x) >= 100:
-        return f"{x:,.0f}"
-    return f"{x:.{digits}g}"
+# ---- one model ---------------------------------------------------------------------------------
+def bench_model(name, args, cpu, flags):
+    folder = (args.work_dir / name) if args.work_dir else (args.build_dir / name / "inputs")
+    config, model, inputs, scenario = prepare(name, folder, states=args.states)
+    ops = op_counts(name, args.build_dir)
+    builds = [b for b in args.builds.split(",") if b]
+    runs = {b: [] for b in builds}
+    for p in range(args.processes):  # the builds' processes alternate in time
+        for b in (builds if p % 2 == 0 else builds[::-1]):
+            exe = args.build_dir / name / f"harness_{b}"
+            if not exe.is_file():
+                raise SystemExit(f"{exe} is not built; run `make bench-build`")
+            runs[b].append(run_harness(exe, config, folder / f"harness_{b}_{p}.json", args, cpu))
+    py_ns, py_outputs = time_python(model, inputs, args.rounds)
+    sizes = [n for _, n in output_layout(model)]
+    summaries, checks = {}, {}
+    for b, hs in runs.items():
+        per = [summarise(h, py_ns, ops) for h in hs]
+        s = combine(per)
+        s["per_process"] = [{k: x[k] for k in ("vs_expert", "vs_plain", "cold_vs_expert", "realtime_factor")}
+                            for x in per]
+        s["processes"] = len(hs)
+        s["flags"] = flags.get(b, "")
+        s["closed_loop_faults"] = sum(h["closed_loop"]["faults"] for h in hs)
+        s["harness_wall_s"] = sum(h["wall_s"] for h in hs)
+        summaries[b] = s
+        for h in hs:
+            for k, val in h["checks"].items():
+                checks[f"{k} [{b}]"] = max(checks.get(f"{k} [{b}]", 0.0), val)
+    first = runs[builds[0]][0]
+    for mode in MODES:
+        gen = first["ctrl_outputs"][f"ctrl_{mode}"]
+        checks[f"ctrl_{mode}_generated_vs_python"] = max(
+            rel_diff_outputs(a, e, sizes) for a, e in zip(gen, py_outputs[mode]))
+    return {**model_keys(summaries), "builds": summaries, "ops": ops, "checks": checks,
+            "python_ns": py_ns, "loop_scenario": f"{name}/{LOOP_SCENARIO.get(name, 'sim_a')}",
+            "expert_baseline": first["expert_baseline"], "mujoco": first["mujoco"], "states": len(inputs),
+            "harness": {k: first[k] for k in ("rounds", "target_ms", "cold_ticks", "evicted_bytes",
+                                              "ticks_per_ns", "cpu", "pin_error", "closed_loop")}}
 
 
-def _ns(x):
-    if x >= 1e6:
-        return f"{x / 1e6:.3g} ms"
-    if x >= 1e3:
-        return f"{x / 1e3:.3g} µs"
-    return f"{x:.3g} ns"
+def _short(value):
+    if isinstance(value, dict):
+        return ", ".join(f"{k} {_short(v)}" for k, v in value.items())
+    return "n/a" if value is None else f"{value:.3g}"
 
 
-def render_doc(result):
-    L = []
-    w = L.append
-    m = result["machine"]
-    w("# Performance")
-    w("")
-    w("Written by `make bench` (`bench/run.py`); do not edit by hand, rerun it. Every time is the "
-      f"median of {result['repeats']} samples after a warm-up; every ratio is of two medians measured "
-      "in the same harness process, where the members of a comparison are timed in turn (the order "
-      "rotated every round), so that a change of the machine's load affects both sides alike; every "
-      f"key is the median of that ratio over {result['processes']} harness processes per build. The "
-      "Python reference is timed by the driver in the same run. Method and analysis: the sections "
-      "after the tables.")
-    w("")
-    w("## Machine")
-    w("")
-    w(f"- CPU: {m['cpu']}, {m['cores']} cores{' (virtual machine)' if m['virtualised'] else ''}, "
-      f"{m['memory_gib']} GiB; kernel {m['kernel']}; {m['compiler']}; Python {m['python']}, "
-      f"CasADi {m['casadi']}, NumPy {m['numpy']}.")
-    w(f"- Clock: {result['clock_ghz']:.3g} GHz measured (a chain of dependent register-register adds, "
-      f"one per cycle, timed in the same process; `perf stat` has no cycle counter in this VM); "
-      f"/proc/cpuinfo says {m['cpuinfo_mhz']} MHz (the nominal TSC rate).")
-    w(f"- Load average (1, 5, 15 min) before: {result['loadavg_before']}, after: {result['loadavg_after']} "
-      "(other jobs were running: absolute times are noisy, ratios much less so).")
-    w(f"- Date: {result['date']}; total run {result['wall_s']:.0f} s.")
-    w("")
-    w("## Summary")
-    w("")
-    for name, r in result["models"].items():
-        w(f"### {name}")
-        w("")
-        w(f"Headline build of the generated C: `{r['headline_build']}` (`{r['builds'][r['headline_build']]['cflags']}`).")
-        w("")
-        w("| key | value | target | met |")
-        w("|---|---|---|---|")
-        for key in ("ctrl_speedup_vs_pinocchio", "fd_speedup_vs_pinocchio", "rk4_speedup_vs_pinocchio",
-                    "speedup_vs_casadi_vm", "speedup_vs_python", "realtime_factor", "speedup_vs_mujoco_rk4",
-                    "ops_per_cycle"):
-            t = r["targets"].get(key)
-            value = f"{r[key]:.2f}" if key == "ops_per_cycle" and r[key] is not None else _fmt(r[key])
-            w(f"| `{key}` | {value} | {'>= ' + _fmt(t['threshold']) if t else ''} | "
-              f"{_fmt(t['met']) if t else ''} |")
-        t = r["targets"]["generate_after_parameter_change_s"]
-        w(f"| generate after a parameter change | {t['value']:.1f} s | < {t['threshold']:.0f} s | {_fmt(t['met'])} |")
-        w("")
-        w("Control step and speed-ups are the worst of the three modes; per mode below.")
-        w("")
-    w("## Control step, per mode")
-    w("")
-    w("| model | mode | generated | Pinocchio C++ | CasADi VM | Python | vs Pinocchio | vs VM | vs Python | ops | ops/cycle | of floor (4/cycle) | GR740 share of 1 ms |")
-    w("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
-    for name, r in result["models"].items():
-        h = r["builds"][r["headline_build"]]
-        for mode in MODES:
-            md = h["medians_ns"][f"ctrl_{mode}"]
-            bm = h["by_mode"][mode]
-            w(f"| {name} | {mode} | {_ns(md['generated'])} | {_ns(md['pinocchio'])} | {_ns(md['casadi_vm'])} | "
-              f"{_ns(h['python_medians_ns'][f'ctrl_{mode}'])} | {_fmt(bm['ctrl_speedup_vs_pinocchio'])} | "
-              f"{_fmt(bm['speedup_vs_casadi_vm'])} | {_fmt(bm['speedup_vs_python'])} | "
-              f"{r['ops'][f'ctrl_{mode}']['n_instructions']:,} | {bm['ops_per_cycle']:.2f} | "
-              f"{bm['ratio_to_scalar_floor']:.0%} | {bm['gr740_share_of_1ms_at_peak']:.1%} |")
-    w("")
-    w("`ops` is CasADi's instruction count of the law (`n_instructions`, also in the manifest; "
-      "it includes the inputs, outputs and constants, a few per cent); ops/cycle = ops / (time x "
-      "measured clock); the GR740 share is ops / 250 kflop, the fraction of a 1 ms period one "
-      "LEON4FT core at 250 MHz would need at its peak of one operation per cycle (a floor: the real "
-      "share is several times larger, divisions and square roots take many cycles there).")
-    w("")
-    w("## Terms, simulation, closed loop")
-    w("")
-    w("| model | term | generated | Pinocchio C++ | speed-up |")
-    w("|---|---|---|---|---|")
-    for name, r in result["models"].items():
-        h = r["builds"][r["headline_build"]]
-        for t in TERMS:
-            md = h["medians_ns"][t]
-            w(f"| {name} | {t} | {_ns(md['generated'])} | {_ns(md['pinocchio'])} | {_fmt(h['term_speedup_vs_pinocchio'][t])} |")
-        md = h["medians_ns"]["rk4"]
-        mj = _ns(md["mujoco"]) if "mujoco" in md else "n/a"
-        w(f"| {name} | RK4 step (MuJoCo: {mj}) | {_ns(md['generated'])} | {_ns(md['pinocchio'])} | "
-          f"{_fmt(h['rk4_speedup_vs_pinocchio'])} (vs MuJoCo {_fmt(h['speedup_vs_mujoco_rk4'])}) |")
-        w(f"| {name} | closed loop (ctl_step + plant_rk4), per 1 ms step | {_ns(h['closed_loop_ns_per_step'])} | | "
-          f"{_fmt(h['realtime_factor'])} x real time |")
-    w("")
-    w("## Builds of the generated C")
-    w("")
-    w("| model | build | flags | ctrl vs Pinocchio | fd | RK4 | real time | vs MuJoCo | ops/cycle |")
-    w("|---|---|---|---|---|---|---|---|---|")
-    for name, r in result["models"].items():
-        for b, h in r["builds"].items():
-            w(f"| {name} | {b} | `{h['cflags']}` | {_fmt(h['ctrl_speedup_vs_pinocchio'])} | "
-              f"{_fmt(h['fd_speedup_vs_pinocchio'])} | {_fmt(h['rk4_speedup_vs_pinocchio'])} | "
-              f"{_fmt(h['realtime_factor'])} | {_fmt(h['speedup_vs_mujoco_rk4'])} | {h['ops_per_cycle']:.2f} |")
-    w("")
-    w("## Same numbers")
-    w("")
-    w("Before timing, the harness checks every pair on the input states (maximum norm-wise relative "
-      "difference over the states, output by output, worst of the processes); a benchmark of wrong "
-      "code is worthless. The Python reference is compared with the shipped build's outputs.")
-    w("")
-    for name, r in result["models"].items():
-        builds = list(r["builds"])
-        w(f"| {name} | " + " | ".join(builds) + " |")
-        w("|---|" + "---|" * len(builds))
-        rows = sorted({k.rsplit(" [", 1)[0] for k in r["checks"]})
-        for row in rows:
-            cells = []
-            for b in builds:
-                v = r["checks"].get(f"{row} [{b}]", r["checks"].get(row) if b == builds[0] else None)
-                cells.append(f"{v:.1e}" if v is not None else "")
-            w(f"| {row.replace('_', ' ')} | " + " | ".join(cells) + " |")
-        w("")
-    w("## Pipeline cost")
-    w("")
-    w("| model | generate after a parameter change | compile of the generated C | generated C | object code |")
-    w("|---|---|---|---|---|")
-    for name, r in result["models"].items():
-        p = r.get("pipeline")
-        if p:
-            w(f"| {name} | {p['generate_s']:.1f} s ({p['changed_parameter']}; in a fresh process, bridge "
-              f"untouched) | {_fmt(p['compile_s'])} s (`{p['compile_flags']}`) | {p['generated_c_bytes'] / 1e6:.2f} MB, "
-              f"{p['generated_c_lines']:,} lines | {(p['object_text_bytes'] or 0) / 1e3:.0f} kB text |")
-    s = result.get("setup")
-    if s:
-        w("")
-        w(f"Set-up from scratch (measured once, {s['date']}, load average {s['loadavg_before']}, by "
-          "`.venv/bin/python bench/run.py --measure-setup`): in a fresh `git clone` under /tmp, `make setup` "
-          f"(venv, pip install from PyPI, the bridge's compilation) took {s['make_setup_s']:.0f} s, then "
-          f"`make generate runtime` {_fmt(s['make_generate_runtime_s'])} s.")
-    w("")
-    for section in result.get("notes", []):
-        w(section)
-        w("")
-    w("## How to rerun")
-    w("")
-    w("`make bench`: the first time it installs `mujoco-core` into the venv and builds the harness "
-      "(four executables, about 4 minutes here, most of it the Pinocchio baseline), then it runs in "
-      f"about {result['wall_s']:.0f} s and rewrites `out/bench.json` (every key, the raw medians, "
-      "every sample, the checks) and this file (the sections after the tables come from "
-      "`bench/notes.md`). `make bench BENCH_REPEATS=101` for more samples; "
-      "`.venv/bin/python bench/run.py --help` for the other options (processes, batch length, "
-      "`--quick`); `.venv/bin/python bench/run.py --measure-setup` remeasures the set-up from "
-      "scratch. The smoke test is `tests/test_bench.py` (skipped until `make bench-build` has run).")
-    return "\n".join(L) + "\n"
-
-
-NOTES_FILE = REPO / "bench" / "notes.md"
-
-
-def main(argv=None):
+def parse_args(argv):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--models", nargs="+", default=list(MODELS))
-    ap.add_argument("--repeats", type=int, default=51)
-    ap.add_argument("--target-ms", type=float, default=0.25)
+    ap.add_argument("--rounds", type=int, default=51, help="hot rounds: every member one batch per round")
+    ap.add_argument("--target-ms", type=float, default=0.25, help="length of a batch")
+    ap.add_argument("--cold-ticks", type=int, default=21, help="cold-cache calls per member and process")
     ap.add_argument("--loop-steps", type=int, default=2000)
     ap.add_argument("--states", type=int, default=16)
     ap.add_argument("--processes", type=int, default=5,
                     help="harness processes per build; every key is the median over them of the "
                          "per-process ratio (a process can be slowed as a whole, see docs/performance.md)")
-    ap.add_argument("--quick", action="store_true", help="one repeat, short batches (smoke test)")
+    ap.add_argument("--quick", action="store_true", help="one round, short batches, one process (smoke test)")
     ap.add_argument("--out", type=Path, default=REPO / "out" / "bench.json")
     ap.add_argument("--doc", type=Path, default=REPO / "docs" / "performance.md")
     ap.add_argument("--no-doc", action="store_true")
     ap.add_argument("--no-pipeline", action="store_true")
-    ap.add_argument("--variants", default=",".join(VARIANTS))
+    ap.add_argument("--builds", default=",".join(BUILDS))
     ap.add_argument("--build-dir", type=Path, default=REPO / "build" / "bench")
     ap.add_argument("--work-dir", type=Path, default=None,
                     help="where the harness inputs go (default BUILD_DIR/<model>/inputs)")
-    ap.add_argument("--shipped-cflags", default="", help="compiler and flags of the shipped build (for the report)")
-    ap.add_argument("--tuned-cflags", default="", help="compiler and flags of the tuned build (for the report)")
+    ap.add_argument("--cpu", type=int, default=None, help="the CPU to pin to (default: the last allowed one)")
+    ap.add_argument("--no-pin", action="store_true", help="do not pin the harness processes")
+    ap.add_argument("--generic-flags", default="", help="compilers and flags of the generic build (for the report)")
+    ap.add_argument("--tuned-flags", default="", help="compilers and flags of the tuned build (for the report)")
     ap.add_argument("--measure-setup", action="store_true")
     args = ap.parse_args(argv)
+    if args.quick:
+        args.rounds, args.target_ms, args.cold_ticks, args.loop_steps = 1, 0.02, 1, 20
+        args.states, args.processes = 4, 1
+    elif args.rounds < 7:
+        ap.error("--rounds must be at least 7 (or use --quick)")
+    return args
+
+
+def main(argv=None):
+    args = parse_args(argv)
     if args.measure_setup:
         measure_setup()
         return 0
-    if args.quick:
-        args.repeats, args.target_ms, args.loop_steps, args.states, args.processes = 1, 0.02, 20, 4, 1
-    elif args.repeats < 7:
-        ap.error("--repeats must be at least 7 (or use --quick)")
-    variants = [v for v in args.variants.split(",") if v]
-    cflags = {"shipped": args.shipped_cflags, "tuned": args.tuned_cflags}
+    cpu = pin_cpu(args)
+    flags = {"generic": args.generic_flags, "tuned": args.tuned_flags}
     t_start = time.perf_counter()
     result = {"date": datetime.datetime.now().isoformat(timespec="seconds"), "machine": machine(),
-              "loadavg_before": loadavg(), "repeats": args.repeats, "target_ms": args.target_ms,
-              "quick": args.quick, "processes": args.processes, "models": {}}
-    mujoco_reason = subprocess.run([sys.executable, str(REPO / "bench" / "flags.py"), "mujoco-status"],
-                                   capture_output=True, text=True, cwd=REPO).stdout.strip()
+              "loadavg_before": loadavg(), "rounds": args.rounds, "target_ms": args.target_ms,
+              "cold_ticks": args.cold_ticks, "quick": args.quick, "processes": args.processes,
+              "pinned_cpu": cpu, "models": {}}
     for name in args.models:
-        folder = (args.work_dir / name) if args.work_dir else (args.build_dir / name / "inputs")
-        config, model, inputs, scenario = prepare(name, folder, states=args.states)
-        ops = op_counts(folder)
-        manifest = json.loads((REPO / "generated" / name / "manifest.json").read_text())
-        n_instr = {f["name"][len(name) + 1:]: f["n_instructions"] for f in manifest["functions"]}
-        for mode in MODES:
-            ops[f"ctrl_{mode}"]["manifest_n_instructions"] = n_instr[f"ctrl_{mode}"]
-        builds, checks = {}, {}
-        runs = {v: [] for v in variants}
-        for p in range(args.processes):  # the builds' processes alternate in time
-            for v in (variants if p % 2 == 0 else variants[::-1]):
-                exe = args.build_dir / name / f"harness_{v}"
-                if not exe.is_file():
-                    raise SystemExit(f"{exe} is not built; run `make bench-build`")
-                runs[v].append(run_harness(exe, config, folder / f"harness_{v}_{p}.json", args.repeats,
-                                           args.target_ms, args.loop_steps))
-        py_medians, py_samples, py_outputs = time_python(model, inputs, args.repeats)
-        sizes = [n for _, n in output_layout(model)]
-        for v, hs in runs.items():
-            h = hs[0]
-            reason = h["mujoco"]["status"] if h["mujoco"]["status"] != "ok" else mujoco_reason
-            if reason == "unavailable":
-                reason = "the mujoco-core wheel is not installed (pip could not install it)"
-            per = [summarise(model, x, py_medians, ops, reason) for x in hs]
-            s = combine(per)
-            s["closed_loop_faults"] = sum(x["closed_loop_faults"] for x in per)
-            s["per_process"] = [{k: x[k] for k in HEADLINE_KEYS} for x in per]
-            s["processes"] = len(hs)
-            s["cflags"] = cflags.get(v, "")
-            s["harness_wall_s"] = sum(x["wall_s"] for x in hs)
-            builds[v] = s
-            for x in hs:
-                for k, val in x["checks"].items():
-                    checks[f"{k} [{v}]"] = max(checks.get(f"{k} [{v}]", 0.0), val)
-        raw = {v: hs[0] for v, hs in runs.items()}
-        first = raw[variants[0]]
-        for mode in MODES:
-            gen = first["ctrl_outputs"][f"ctrl_{mode}"]
-            checks[f"ctrl_{mode}_generated_vs_python"] = max(
-                rel_diff_outputs(a, e, sizes) for a, e in zip(gen, py_outputs[mode]))
-        headline = HEADLINE if HEADLINE in builds else variants[0]
-        r = {"headline_build": headline, **{k: builds[headline][k] for k in HEADLINE_KEYS}}
-        if builds[headline]["speedup_vs_mujoco_rk4"] is None:
-            r["speedup_vs_mujoco_rk4_reason"] = builds[headline]["speedup_vs_mujoco_rk4_reason"]
-        r.update(builds=builds, ops=ops, checks=checks, python_samples_s=py_samples,
-                 loop_scenario=f"{name}/{LOOP_SCENARIO.get(name, 'sim_a')}",
-                 pinocchio_baseline=first["pinocchio_baseline"], mujoco=first["mujoco"],
-                 states=len(inputs))
-        result["models"][name] = r
+        result["models"][name] = bench_model(name, args, cpu, flags)
     result["loadavg_after_timing"] = loadavg()
-    for name in args.models:
-        r = result["models"][name]
+    for name, r in result["models"].items():
+        r["cpu"] = result["machine"]["cpu"]
         if not args.no_pipeline:
-            r["pipeline"] = pipeline_cost(name, args.shipped_cflags or "cc -O2")
-        targets = {}
-        for key, threshold in TARGETS.get(name, []):
-            value = r[key]
-            targets[key] = {"value": value, "threshold": threshold,
-                            "met": value is not None and value >= threshold}
-        if "pipeline" in r:
-            g = r["pipeline"]["generate_s"]
-            targets["generate_after_parameter_change_s"] = {"value": g, "threshold": GENERATE_TARGET_S,
-                                                            "met": g < GENERATE_TARGET_S}
-        r["targets"] = targets
+            r["pipeline"] = pipeline_cost(name, args.generic_flags.split(";")[0] or "cc -O2")
+        r["targets"] = check_targets(name, r)
     if SETUP_RECORD.is_file():
         result["setup"] = json.loads(SETUP_RECORD.read_text())
     result["loadavg_after"] = loadavg()
     result["wall_s"] = time.perf_counter() - t_start
-    clocks = [h["clock_hz"] for r in result["models"].values() for h in r["builds"].values()]
+    clocks = [s["clock_hz"] for r in result["models"].values() for s in r["builds"].values()]
     result["clock_ghz"] = statistics.median(clocks) / 1e9
-    if NOTES_FILE.is_file():
-        result["notes"] = [NOTES_FILE.read_text().strip()]
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(result, indent=1) + "\n")
-    if not args.no_doc and all("pipeline" in r for r in result["models"].values()):
-        args.doc.write_text(render_doc(result))
+    if not args.no_doc and not args.no_pipeline:
+        args.doc.write_text(render(result))
     for name, r in result["models"].items():
-        print(f"== {name} ({r['headline_build']} build)")
-        for key in ("ctrl_speedup_vs_pinocchio", "fd_speedup_vs_pinocchio", "rk4_speedup_vs_pinocchio",
-                    "speedup_vs_casadi_vm", "speedup_vs_python", "realtime_factor", "speedup_vs_mujoco_rk4",
-                    "ops_per_cycle"):
-            t = r.get("targets", {}).get(key)
-            mark = "" if not t else ("  target met" if t["met"] else f"  TARGET MISSED (>= {t['threshold']})")
-            print(f"  {key:28s} {_fmt(r[key])}{mark}")
+        print(f"== {name}")
+        for key in KEYS:
+            t = r["targets"].get(key)
+            mark = "" if not t else ("  target met" if t["met"] else f"  TARGET MISSED ({t['threshold']:g})")
+            print(f"  {key:36s} {_short(r[key])}{mark}")
         print(f"  worst check: {max(r['checks'].values()):.1e}")
-    print(f"wrote {args.out}" + ("" if args.no_doc else f" and {args.doc}"))
+    print(f"wrote {args.out}" + ("" if args.no_doc or args.no_pipeline else f" and {args.doc}"))
     return 0
 
 

@@ -1,8 +1,9 @@
-"""Smoke test of `make bench`: the harness runs (one repeat, short batches), its JSON has the
-documented shape, and every pair it times computed the same numbers.
+"""Smoke test of `make bench`: the harness runs (one round, short batches), its JSON has the
+documented keys, every pair it times computed the same numbers, no timed call allocates, and the
+report renders from the JSON.
 
-The harness executables are built by `make bench-build` (about three minutes, so not by the
-test suite); the test is skipped when they are missing or older than their sources.
+The harness executables are built by `make bench-build` (`make test` builds them); the test is
+skipped when they are missing or older than their sources.
 """
 
 from __future__ import annotations
@@ -15,31 +16,31 @@ import pytest
 
 from codegen.paths import REPO_ROOT
 
+sys.path.insert(0, str(REPO_ROOT / "bench"))
+
+from report import render  # noqa: E402
+
 MODELS = ("planar3", "jemrms_sfa")
-VARIANTS = ("shipped", "tuned")
-KEYS = ("ctrl_speedup_vs_pinocchio", "fd_speedup_vs_pinocchio", "rk4_speedup_vs_pinocchio",
-        "speedup_vs_casadi_vm", "speedup_vs_python", "realtime_factor", "speedup_vs_mujoco_rk4",
-        "ops_per_cycle")
-GROUPS = {"mass": ("generated", "pinocchio"), "bias": ("generated", "pinocchio"),
-          "Je": ("generated", "pinocchio"), "detA": ("generated", "pinocchio"),
-          "fd": ("generated", "pinocchio"), "rk4": ("generated", "pinocchio"),
-          "ctrl_vs": ("generated", "pinocchio", "casadi_vm", "clock"),
-          "ctrl_vs_off": ("generated", "pinocchio", "casadi_vm", "clock"),
-          "ctrl_mc": ("generated", "pinocchio", "casadi_vm", "clock"),
-          "closed_loop": ("closed_loop",), "clock": ("dependent_add_x64",)}
-#: The generated C, numeric Pinocchio, CasADi's VM and MuJoCo agree to rounding; the Python
-#: reference's MC momentum rate of jemrms_sfa is a 4th-order finite difference (about 1e-10).
+BUILDS = ("generic", "tuned")
+FUNCTIONS = ("fd", "rk4", "ctrl_vs", "ctrl_vs_off", "ctrl_mc")
+COLUMNS = ("generated", "plain", "expert")
+PER_BUILD_KEYS = ("ctrl_speedup_vs_expert_same_flags", "fd_speedup_vs_expert_same_flags",
+                  "rk4_speedup_vs_expert_same_flags", "speedup_vs_plain_codegen", "cold_tick_speedup_vs_expert")
+#: The generated C, the plain code generation, the expert baseline, CasADi's VM and MuJoCo agree to
+#: rounding; the Python reference's MC momentum rate of jemrms_sfa is a 4th-order finite
+#: difference (about 1e-10).
 TOLERANCE = 1e-9
 
 
 def _sources():
-    return [REPO_ROOT / "bench" / f for f in ("harness.cpp", "baseline.cpp", "baseline.hpp", "vm.cpp",
-                                               "mujoco_rk4.c", "config.hpp")]
+    names = ("harness.cpp", "expert.cpp", "expert.hpp", "columns.cpp", "columns.hpp", "pin_model.cpp",
+             "pin_model.hpp", "timing.cpp", "timing.hpp", "rk4.hpp", "vm.cpp", "mujoco_rk4.c", "config.hpp")
+    return [REPO_ROOT / "bench" / f for f in names]
 
 
 @pytest.fixture(scope="module")
 def bench_result(tmp_path_factory):
-    exes = [REPO_ROOT / "build" / "bench" / m / f"harness_{v}" for m in MODELS for v in VARIANTS]
+    exes = [REPO_ROOT / "build" / "bench" / m / f"harness_{b}" for m in MODELS for b in BUILDS]
     missing = [e for e in exes if not e.is_file()]
     if missing:
         pytest.skip(f"{missing[0].relative_to(REPO_ROOT)} is not built: run `make bench-build`")
@@ -50,7 +51,7 @@ def bench_result(tmp_path_factory):
     out = tmp / "bench.json"
     proc = subprocess.run([sys.executable, str(REPO_ROOT / "bench" / "run.py"), "--quick", "--no-doc",
                            "--no-pipeline", "--out", str(out), "--work-dir", str(tmp / "inputs")],
-                          capture_output=True, text=True, cwd=REPO_ROOT, timeout=300)
+                          capture_output=True, text=True, cwd=REPO_ROOT, timeout=600)
     assert proc.returncode == 0, proc.stderr
     return json.loads(out.read_text())
 
@@ -58,30 +59,34 @@ def bench_result(tmp_path_factory):
 def test_json_has_every_key_per_model(bench_result):
     assert set(bench_result["models"]) == set(MODELS)
     for name, r in bench_result["models"].items():
-        for key in KEYS:
-            assert key in r, f"{name}: {key} missing"
-            if key == "speedup_vs_mujoco_rk4" and r[key] is None:
-                assert r["speedup_vs_mujoco_rk4_reason"], f"{name}: null MuJoCo figure without a reason"
-            else:
-                assert isinstance(r[key], float) and r[key] > 0, f"{name}: {key} = {r[key]}"
-        assert set(r["builds"]) == set(VARIANTS)
+        for key in PER_BUILD_KEYS:
+            assert set(r[key]) == set(BUILDS), f"{name}: {key}"
+            assert all(isinstance(v, float) and v > 0 for v in r[key].values()), f"{name}: {key} = {r[key]}"
+        assert r["realtime_factor_generic"] > 0
+        assert r["cpu"] == bench_result["machine"]["cpu"]
+        assert set(r["builds"]) == set(BUILDS)
         for build in r["builds"].values():
-            for group, members in GROUPS.items():
-                for member in members:
-                    assert build["medians_ns"][group][member] > 0, f"{name}: {group}/{member}"
-            assert set(build["by_mode"]) == {"vs", "vs_off", "mc"}
+            for f in FUNCTIONS:
+                for part in ("hot", "cold"):
+                    for c in COLUMNS:
+                        d = build[part][f][c]
+                        assert 0 < d["p50_ns"] <= d["p99_ns"] <= d["max_ns"], f"{name}: {part} {f} {c}"
+            assert build["hot"]["closed_loop"]["generated"]["p50_ns"] > 0
             assert build["closed_loop_faults"] == 0
 
 
-def test_generated_and_baselines_compute_the_same_numbers(bench_result):
+def test_every_pair_computes_the_same_numbers(bench_result):
     for name, r in bench_result["models"].items():
         checks = r["checks"]
-        for what in ("mass", "bias", "Je", "detA", "fd", "rk4_step", "ctrl_vs", "ctrl_vs_off", "ctrl_mc"):
-            for v in VARIANTS:
-                assert f"{what}_generated_vs_pinocchio [{v}]" in checks
-        for mode in ("vs", "vs_off", "mc"):
-            assert f"ctrl_{mode}_generated_vs_casadi_vm [shipped]" in checks
-            assert f"ctrl_{mode}_generated_vs_python" in checks
+        for b in BUILDS:
+            assert f"rk4_step_generated_vs_runtime [{b}]" in checks
+            for f in ("fd", "rk4_step", "ctrl_vs", "ctrl_vs_off", "ctrl_mc"):
+                for other in ("plain", "expert"):
+                    assert f"{f}_generated_vs_{other} [{b}]" in checks
+            for f in ("ctrl_vs", "ctrl_vs_off", "ctrl_mc"):
+                assert f"{f}_generated_vs_casadi_vm [{b}]" in checks
+        for f in ("ctrl_vs", "ctrl_vs_off", "ctrl_mc"):
+            assert f"{f}_generated_vs_python" in checks
         for key, value in checks.items():
             assert value is not None and value <= TOLERANCE, f"{name}: {key} = {value}"
 
@@ -91,5 +96,12 @@ def test_no_timed_call_allocates(bench_result):
         for build in r["builds"].values():
             for member, allocs in build["allocations_per_call"].items():
                 if member.startswith("closed_loop"):
-                    continue  # one ctl_init per sample, outside the timed steps
+                    continue  # one ctl_init per restart of the loop, outside its steps
                 assert allocs == 0, f"{name}: {member} allocates {allocs} times per call"
+
+
+def test_report_renders_every_key_from_the_json(bench_result):
+    text = render(bench_result)
+    assert bench_result["machine"]["cpu"] in text
+    for key in (*PER_BUILD_KEYS, "realtime_factor_generic"):
+        assert f"`{key}`" in text
