@@ -267,6 +267,15 @@ def cofactor_null_vector(J):
     return ca.vertcat(*entries)
 
 
+def _small_det(A):
+    """``det(A)`` of a square SX matrix: written out up to 2 x 2, else :func:`signed_det`."""
+    if A.size1() == 1:
+        return A[0, 0]
+    if A.size1() == 2:
+        return A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
+    return signed_det(A)
+
+
 def frobenius_margin(H, B):
     """``k / (|H|_F |B^+|_F)`` for ``B`` (k x p, k <= p): how far ``B`` is from losing rank,
     relative to the size of ``H``; dimensionless when ``B`` and ``H`` share their units.
@@ -274,19 +283,38 @@ def frobenius_margin(H, B):
     For ``B = H P`` with ``P`` an orthogonal projector it lies in ``[0, 1]`` (``|B|_F <= |H|_F``
     and ``|B|_F |B^+|_F >= k``), is 1 only when ``P`` leaves ``H`` whole and the ``k`` singular
     values of ``B`` are equal, and goes to 0 with the smallest singular value of ``B``
-    (``sigma_min / sqrt(k) <= 1 / |B^+|_F <= sigma_min``).  Computed as
-    ``k sqrt(det S / tr adj S) / |H|_F`` with ``S = B B^T`` (``|B^+|_F^2 = tr S^-1``): no
-    inverse, finite everywhere, exactly 0 where ``B`` loses rank.
+    (``sigma_min / sqrt(k) <= 1 / |B^+|_F <= sigma_min``).  No inverse, and 0 (to rounding) where
+    ``B`` loses rank: for a square ``B``, ``k |det B| / (|H|_F |adj B|_F)`` (``B^-1 = adj B / det B``,
+    the cofactors written out for k <= 3); otherwise ``k sqrt(det S / tr adj S) / |H|_F`` with
+    ``S = B B^T`` (``|B^+|_F^2 = tr S^-1``).
     """
     k = B.size1()
     if B.size2() < k:
         raise ValueError(f"frobenius_margin needs k <= p, got a {k} x {B.size2()} matrix")
+    norm_h = ca.sqrt(_sum(H[i, j] * H[i, j] for i in range(H.size1()) for j in range(H.size2())))
+    if B.size2() == k:
+        det_b, norm_adj = _det_and_adjugate_norm(B)
+        return k * ca.fabs(det_b) / (norm_h * norm_adj)
     S = ca.mtimes(B, B.T)
     if k == 1:
         trace_adj = ca.SX(1)
     else:
-        trace_adj = _sum(signed_det(S[[r for r in range(k) if r != i], [c for c in range(k) if c != i]])
-                         for i in range(k))
+        trace_adj = _sum(signed_det(_minor(S, i, i)) for i in range(k))
     det_s = signed_det(S)
-    norm_h = ca.sqrt(_sum(H[i, j] * H[i, j] for i in range(H.size1()) for j in range(H.size2())))
     return k * ca.sqrt(ca.fmax(det_s, 0) / trace_adj) / norm_h
+
+
+def _minor(A, i, j):
+    """``A`` without row ``i`` and column ``j``."""
+    n = A.size1()
+    return A[[r for r in range(n) if r != i], [c for c in range(A.size2()) if c != j]]
+
+
+def _det_and_adjugate_norm(B):
+    """``(det B, |adj B|_F)`` of a square ``B`` from its cofactors."""
+    k = B.size1()
+    if k == 1:
+        return B[0, 0], ca.SX(1)
+    cofactors = [[(-1) ** (i + j) * _small_det(_minor(B, i, j)) for j in range(k)] for i in range(k)]
+    det_b = _sum(B[0, j] * cofactors[0][j] for j in range(k))
+    return det_b, ca.sqrt(_sum(c * c for row in cofactors for c in row))

@@ -6,7 +6,7 @@
 #include "jemrms_sfa.h" /* CasADi's prototypes of the functions below */
 
 #define FBM_INPUT_HASH "sha256:cd14de6071e35e9fcc6bdbbb35bd8e292c5d32cb890197d1ff0135ec1a3794ba" /* the model file, the URDF, the tool versions */
-#define FBM_CODE_DIGEST "sha256:4545e2dd319cddba2465ea82d8d33778585f331e31e701a5b1b53665d4aea44c" /* jemrms_sfa.c and jemrms_sfa.h */
+#define FBM_CODE_DIGEST "sha256:59fcc4d94252ecea6b12a5d3205debae9f7811bc8174d27b42ea76506e1e6c0b" /* jemrms_sfa.c and jemrms_sfa.h */
 
 #define JEMRMS_SFA_NQ 12 /* generalised coordinates q_all = [q_b; q_m] */
 #define JEMRMS_SFA_NV 12 /* generalised velocities v_all */

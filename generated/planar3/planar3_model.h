@@ -6,7 +6,7 @@
 #include "planar3.h" /* CasADi's prototypes of the functions below */
 
 #define FBM_INPUT_HASH "sha256:0a3cdfe82bf05d627b57c1a0b25adedf79c2650be94a1d551f36d7e50269be27" /* the model file, the URDF, the tool versions */
-#define FBM_CODE_DIGEST "sha256:a34f236d74c01e3be8e86ba7d0f07ef0ed164d652b7e170b8e31a2c727876ac7" /* planar3.c and planar3.h */
+#define FBM_CODE_DIGEST "sha256:cd0485af1e0ee2d1c5b7655ba30481bcf6f9a53d6428dc62ba3b37540f67ecc6" /* planar3.c and planar3.h */
 
 #define PLANAR3_NQ 4 /* generalised coordinates q_all = [q_b; q_m] */
 #define PLANAR3_NV 4 /* generalised velocities v_all */
