@@ -1,17 +1,17 @@
 // The expert Pinocchio baseline (see expert.hpp and bench/notes.md, "The expert baseline"):
 // Pinocchio header-only (no PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION, so no call goes into the
-// wheel's precompiled libpinocchio_default, and no Eigen::Ref argument), fixed-size Eigen for
+// wheel's precompiled libpinocchio_default, and no Eigen::Ref<VectorXd> argument), on a joint
+// collection of the joint types the model has (bench/pin_model.hpp), fixed-size Eigen for
 // everything the baseline owns, one Data and nothing allocated per call.
 //
-// A law is one computeAllTerms pass (M, nle, J, dJ, Ag, dAg, oMi, v, a at qddot = 0) and dense
-// algebra on its results:
-// - the tip's Jacobian, velocity and classical drift from the joint Jacobians and velocities
-//   (getFrameJacobian, getFrameVelocity, getFrameClassicalAcceleration, LOCAL_WORLD_ALIGNED);
-// - (d/dt H_bm) qdot from J, dJ, Ag and dAg: H_bm[a, b] = J_a . (Ag_O)_b for the arm columns b
-//   in the subtree of base column a (Ag_O: Ag about the world origin, the centroidal shift of
-//   computeAllTerms undone), so (d/dt H_bm) qdot = dJ_a . h + J_a . dh with h = Ag_O qdot and
-//   dh = dAg_O qdot the arm's momentum and its rate with qdot held; the subtree momentum of MC
-//   is the linear rows of h (every arm joint is in the subtree);
+// A law is three of Pinocchio's passes, the fastest combination measured (computeAllTerms,
+// which fills the same and more in one pass, is slower here: bench/notes.md), and dense algebra
+// on their results:
+// - computeJointJacobiansTimeVariation (oMi, v, ov, J, dJ): the tip's Jacobian, velocity and
+//   classical drift (getFrameJacobian, getFrameJacobianTimeVariation, LOCAL_WORLD_ALIGNED:
+//   drift = dJ v), and (d/dt H_bm) qdot, for which Pinocchio has no call, by an O(n) pass over
+//   the bodies (arm_momentum; not the O(n^2) Coriolis matrix);
+// - crba in the WORLD convention (M, Ag) and nonLinearEffects (nle);
 // - one Householder QR J_e^T = Q [R; 0], applied to H_bm^T and qdot: H_bm Q = [C_1, B],
 //   det A = det R det B det Q, the reaction margin from B^-1, the VS null-space term
 //   Q_2 B^-1 w, the self-motion damping -K_L Q_2 (Q_2^T qdot), and the base row of eq. 1 in
@@ -417,11 +417,12 @@ void init(const Config &c)
 
 std::string describe()
 {
-    return "fd: aba (Convention::WORLD); control: one computeAllTerms, getFrameJacobian, getFrameVelocity and "
-           "getFrameClassicalAcceleration (LOCAL_WORLD_ALIGNED), (d/dt H_bm) qdot and the subtree momentum from "
-           "J, dJ, Ag, dAg; one fixed-size Householder QR of J_e^T for the minimum-norm solves, det A, the reaction "
-           "margin and the null-space term, extended by the momentum rows for MC; revolute joints about negative "
-           "axes as RX/RY/RZ; header-only, compiled with the build's flags";
+    return "fd: aba (Convention::WORLD); control: computeJointJacobiansTimeVariation, crba (WORLD), "
+           "nonLinearEffects, getFrameJacobian and getFrameJacobianTimeVariation (LOCAL_WORLD_ALIGNED), "
+           "(d/dt H_bm) qdot and the subtree momentum by an O(n) pass over the bodies, one fixed-size Householder "
+           "QR of J_e^T for the minimum-norm solves, det A, the reaction margin and the null-space term, extended "
+           "by the momentum rows for MC; revolute joints about negative axes as RX/RY/RZ on a six-type joint "
+           "collection; header-only, compiled with the build's flags";
 }
 
 void fd(const double *q, const double *v, const double *tau, double *vdot)

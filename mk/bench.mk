@@ -25,14 +25,15 @@ BENCH_COLUMN_CFLAGS := $(filter-out -O2,$(GEN_CFLAGS))
 BENCH_GENERIC_CC := $(CC)
 BENCH_GENERIC_CXX := $(CXX)
 BENCH_GENERIC_OPT := -O2
-# Tuned (docs/performance.md, "Builds"): the host's ISA (AVX-512's 32 registers cut the spills of
-# the generated straight-line functions), -ffp-contract=fast (FMA; ISO C mode turns contraction
-# off) and -fno-math-errno (no errno branch after every sqrt), the same for all three columns.
-# No fast-math: the runtime's guards need IEEE infinities and NaNs. Clang when installed, else
-# the default compilers.
+# Tuned (bench/notes.md, "What is compared"): the host's ISA (AVX-512's 32 registers cut the spills
+# of the generated straight-line functions), -ffp-contract=fast (FMA; ISO C mode turns contraction
+# off) and -fno-math-errno (no errno branch after every sqrt), the same for all three columns, at
+# -O2, where the expert baseline is fastest (-O3 and -Os are slower for it; the generated C is
+# the same at all three). No fast-math: the runtime's guards need IEEE infinities and NaNs.
+# Clang when installed, else the default compilers.
 BENCH_TUNED_CC := $(or $(shell command -v clang 2>/dev/null),$(CC))
 BENCH_TUNED_CXX := $(or $(shell command -v clang++ 2>/dev/null),$(CXX))
-BENCH_TUNED_OPT := -O3 -march=native -ffp-contract=fast -fno-math-errno
+BENCH_TUNED_OPT := -O2 -march=native -ffp-contract=fast -fno-math-errno
 BENCH_MUJOCO_VERSION := 4.0.1
 BENCH_MUJOCO_STAMP := $(VENV)/.bench-mujoco
 # Flags from the installed wheels (evaluated only when a bench recipe runs).
