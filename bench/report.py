@@ -53,7 +53,7 @@ def _tails(d):
 
 def _value(v):
     if isinstance(v, dict):
-        return {b: _fmt(x) for b, x in v.items()}
+        return ", ".join(f"{b} {_fmt(x)}" for b, x in v.items())
     return _fmt(v)
 
 
@@ -133,14 +133,15 @@ def _hot_table(w, r):
     w.table(header, rows)
 
 
-def _tail_table(w, r, part):
+def _tail_table(w, r, part, ratios=None):
+    """p50 / p99 / max per column; with ``ratios`` (a summary's keys for plain and expert), the
+    per-process ratios of p50 too."""
     rows = []
     for f in FUNCTIONS:
         for b, s in r["builds"].items():
-            times = s[part][f]
-            ratios = [_fmt(times[c]["p50_ns"] / times["generated"]["p50_ns"]) for c in ("plain", "expert")]
-            rows.append([LABELS[f], b, *[_tails(times[c]) for c in COLUMNS], *ratios])
-    w.table(["function", "build", "generated", "plain", "expert", "p50 vs plain", "p50 vs expert"], rows)
+            row = [LABELS[f], b, *[_tails(s[part][f][c]) for c in COLUMNS]]
+            rows.append(row + ([_fmt(s[key][f]) for key in ratios] if ratios else []))
+    w.table(["function", "build", *COLUMNS, *(["vs plain", "vs expert"] if ratios else [])], rows)
 
 
 def _model(w, name, r):
@@ -153,7 +154,7 @@ def _model(w, name, r):
     _tail_table(w, r, "hot")
     w(f"Cold caches: one call per simulated tick after evicting the caches ({r['harness']['cold_ticks']} "
       "ticks per member and process), p50 / p99 / maximum.", "")
-    _tail_table(w, r, "cold")
+    _tail_table(w, r, "cold", ("cold_vs_plain", "cold_vs_expert"))
     loop = r["harness"]["closed_loop"]
     rows = [[b, _tails(s["hot"]["closed_loop"]["generated"]), _fmt(s["realtime_factor"])]
             for b, s in r["builds"].items()]
