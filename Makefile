@@ -18,7 +18,7 @@ CC ?= cc
 # exception (CasADi's functions take arg/res/iw/w/mem whether they use them or not).
 GEN_CFLAGS := -std=c99 -pedantic -Wall -Wextra -Werror -Wno-unused-parameter -O2 -fPIC
 
-# The hand-written runtime: the flight-style bar of STYLE.md, no exception.
+# The hand-written runtime: the flight-style bar (docs/flight.md), no exception.
 RUNTIME_CFLAGS := -std=c99 -pedantic -Wall -Wextra -Wshadow -Wconversion -Wdouble-promotion \
 	-Wfloat-equal -Wvla -Werror -O2
 RUNTIME_LIB_SRC := ctl.c ctl_params.c genfn.c traj.c plant.c params.c
@@ -42,14 +42,16 @@ PAPER_SCENARIOS := planar3/slow_vs planar3/slow_vs_off planar3/fast_vs_off plana
 	jemrms_sfa/sim_a jemrms_sfa/sim_b jemrms_sfa/sim_b_printed jemrms_sfa/sim_b_auto
 PAPER_LOGS := $(PAPER_SCENARIOS:%=out/%.json)
 
-.PHONY: setup generate runtime ctests test demo clean help path-scan sim simulate report analyze
+.PHONY: setup generate runtime ctests test test-py demo clean help path-scan sim simulate report analyze
 
 help:
 	@echo "make setup     venv, Python packages, the Pinocchio-CasADi bridge (once)"
 	@echo "make generate  C and manifest.json for every model into generated/"
 	@echo "make runtime   libraries of the generated code, the C runtime and fbm_sil into build/"
 	@echo "make sim SCENARIO=<model>/<name>   run one scenario, logs in out/<model>/"
-	@echo "make test      everything above, then the test suite"
+	@echo "make test      everything above, the flight checks and the bench build, then the whole suite"
+	@echo "make test-py   the Python suite on the built libraries (the rest skips with a reason)"
+	@echo "make check     the flight-style checks of the C (docs/flight.md)"
 	@echo "make simulate  the paper's six scenarios and the other two versions of Sim. B (logs in out/)"
 	@echo "make analyze   linearised stability analysis along those runs (out/analysis/)"
 	@echo "make report    figures and out/report.html from those logs"
@@ -132,7 +134,13 @@ sim: runtime
 
 ctests: $(CTEST_EXES)
 
+# The whole suite, everything built first (a missing build is then a failure, not a skip).
 test: runtime ctests check bench-build
+	FBM_REQUIRE_BUILDS=1 $(PY) -m pytest
+
+# The Python suite on the libraries alone: what needs the C tests or the bench harness skips
+# with the command that builds it.
+test-py: runtime
 	$(PY) -m pytest
 
 demo: runtime analyze report

@@ -9,9 +9,8 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from codegen.derive.bridge import pinocchio_functions
 from codegen.contract import MODES, input_layout, pack_gains
-from codegen.derive.control import derive_control
+from codegen.emit.derived import derived_functions
 from codegen.model import TWIST_COMPONENTS, load_model
 from codegen.reference.controller import ReferenceController
 from codegen.scenario import load_scenario, render_params
@@ -94,7 +93,7 @@ def prepare(model_name, folder, states=16, seed=7):
             row = np.concatenate([s["q_all"], s["v_all"], s["ref"], s["mom_hold"], s["gains"],
                                   s["vdot_b_meas"], s["tau"]])
             f.write(" ".join(repr(float(x)) for x in row) + "\n")
-    laws = derive_control(model, pinocchio_functions(model))
+    laws = derived_functions(model)
     for mode in MODES:
         laws[f"ctrl_{mode}"].save(str(folder / f"ctrl_{mode}.casadi"))
     scenario = load_scenario(f"{model_name}/{LOOP_SCENARIO.get(model_name, 'sim_a')}")

@@ -46,7 +46,7 @@ HEADLINE = "tuned"
 GR740_OPS_PER_MS = 250e3
 SCALAR_FLOOR = 4.0
 SETUP_RECORD = REPO / "bench" / "setup_time.json"
-#: Targets of issue 7, per model: (key, threshold, 'min' means value >= threshold).
+#: The speed targets, per model: (key, threshold, 'min' means value >= threshold).
 TARGETS = {
     "planar3": [("ctrl_speedup_vs_pinocchio", 8.0), ("fd_speedup_vs_pinocchio", 4.0),
                 ("rk4_speedup_vs_pinocchio", 4.0), ("speedup_vs_mujoco_rk4", 1.0)],

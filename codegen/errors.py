@@ -23,3 +23,7 @@ class DimensionError(ModelError):
 
 class BridgeError(RuntimeError):
     """The Pinocchio-to-CasADi bridge cannot be built or did not run."""
+
+
+class LogError(ValueError):
+    """A run's log is incomplete, mixed with another run's, or written by other generated code."""

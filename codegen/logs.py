@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .errors import LogError
 from .paths import OUT_DIR
 
 @dataclass(frozen=True)
@@ -20,6 +21,12 @@ class Run:
 
     def __getitem__(self, name):
         return self.columns[name]
+
+    @property
+    def reference(self):
+        """The reference of every step (rows x 24: ``p_d``, ``R_d`` column-major, ``V_d``,
+        ``Vdot_d``), as the controller used it."""
+        return self.stack("ref")
 
     def stack(self, prefix):
         """Columns ``<prefix>_0, <prefix>_1, ...`` as an array (rows x n)."""
@@ -42,17 +49,54 @@ class Run:
 def load_run(ref, out_dir=OUT_DIR):
     """Read the log and metrics of scenario ``<model>/<name>``.
 
+    The JSON says what the CSV must be (its name, its size in bytes, its columns): a pair that
+    does not match (a CSV from another run, one cut short) is refused rather than read.
+
     Raises
     ------
     FileNotFoundError
         The scenario has not been run (``fbm simulate <ref>``).
+    LogError
+        The CSV and the JSON do not belong together, or the CSV is unreadable.
     """
     base = Path(out_dir) / ref
     csv, meta = base.with_suffix(".csv"), base.with_suffix(".json")
     if not csv.is_file() or not meta.is_file():
         raise FileNotFoundError(f"no log for {ref} in {out_dir}: run `fbm simulate {ref}`")
+    try:
+        metrics = json.loads(meta.read_text())
+    except (OSError, UnicodeDecodeError, ValueError) as e:
+        raise LogError(f"{meta} is not a run's JSON ({e}): run `fbm simulate {ref}` again") from e
+    _check_pair(csv, metrics, ref)
     with open(csv) as f:
         names = f.readline().strip().split(",")
-    data = np.loadtxt(csv, delimiter=",", skiprows=1, ndmin=2)
+    if names != metrics["columns"]:
+        raise LogError(f"{csv}: its columns are not the ones {meta.name} lists: run `fbm simulate {ref}` again")
+    try:
+        data = np.loadtxt(csv, delimiter=",", skiprows=1, ndmin=2)
+    except ValueError as e:
+        raise LogError(f"{csv} is not a complete log ({e}): run `fbm simulate {ref}` again") from e
+    if data.shape[1] != len(names):
+        raise LogError(f"{csv} has {data.shape[1]} values per row for {len(names)} columns")
     columns = {name: data[:, i] for i, name in enumerate(names)}
-    return Run(ref=ref, columns=columns, metrics=json.loads(meta.read_text()))
+    return Run(ref=ref, columns=columns, metrics=metrics)
+
+
+def _check_pair(csv, metrics, ref):
+    missing = [k for k in ("csv", "csv_bytes", "columns", "code_digest") if k not in metrics]
+    if missing:
+        raise LogError(f"{csv.with_suffix('.json')} lacks {missing[0]!r}: a log of an older runtime; "
+                       f"run `fbm simulate {ref}` again")
+    size = csv.stat().st_size
+    if metrics["csv"] != csv.name or metrics["csv_bytes"] != size:
+        raise LogError(f"{csv} ({size} bytes) is not the CSV its JSON describes ({metrics['csv']}, "
+                       f"{metrics['csv_bytes']} bytes): run `fbm simulate {ref}` again")
+
+
+def stale_reason(run, manifest):
+    """Why a run's log was not written by the generated code of ``manifest``, or ``None``."""
+    if run.metrics.get("code_digest") != manifest["code_digest"]:
+        return (f"{run.ref} was logged by other generated code ({run.metrics.get('code_digest')}) than "
+                f"generated/{manifest['model']}/ has now ({manifest['code_digest']}): run `fbm simulate "
+                f"{run.ref}` again")
+    return None

@@ -1,4 +1,4 @@
-# `make bench` (issue 7): the generated C against numeric Pinocchio, CasADi's virtual machine,
+# `make bench`: the generated C against numeric Pinocchio, CasADi's virtual machine,
 # the Python reference and MuJoCo, per model; writes out/bench.json and docs/performance.md.
 # Included by the main Makefile; uses its MODELS, PY, VENV, SETUP_STAMP, CC, GEN_CFLAGS.
 #

@@ -1,4 +1,4 @@
-# Flight-style checks of the runtime and the generated code (issue 8). Included by the Makefile.
+# Flight-style checks of the runtime and the generated code. Included by the Makefile.
 #
 #   make check   every check below for every model; `make test` runs it before the test suite
 #   make fuzz    libFuzzer on sil_params_parse for FUZZ_SECONDS per model (not part of test)

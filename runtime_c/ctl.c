@@ -22,6 +22,8 @@ typedef struct {
     double det_a;
     double margin;
     double momentum[FBM_NMOM];
+    double mom_hold[FBM_NMOM];   /* the held momentum the law was given */
+    double kl;                   /* and the self-motion damping */
 } law_out_t;
 
 /* Everything the controller keeps between steps (one instance, static). */
@@ -69,9 +71,11 @@ static void clear_law_out(law_out_t *out)
     }
     for (i = 0; i < FBM_NMOM; ++i) {
         out->momentum[i] = 0.0;
+        out->mom_hold[i] = 0.0;
     }
     out->det_a = NAN;
     out->margin = NAN;
+    out->kl = 0.0;
 }
 
 /* The laws' gains vector (layout FBM_GAIN_*). K_L starts at zero unless it always acts. */
@@ -223,6 +227,11 @@ static int evaluate_law(const double q[FBM_NV], const double v[FBM_NV],
     static const double zeros[FBM_NB] = {0.0};
     const double *in[FBM_LAW_N_IN];
     double *res[FBM_LAW_N_OUT];
+    int i;
+    for (i = 0; i < FBM_NMOM; ++i) {
+        out->mom_hold[i] = g_ctl.mom_hold[i];
+    }
+    out->kl = g_ctl.gains[FBM_GAIN_KL];
     in[FBM_LAW_IN_Q_ALL] = q;
     in[FBM_LAW_IN_V_ALL] = v;
     in[FBM_LAW_IN_REF] = g_ctl.ref;
@@ -392,11 +401,13 @@ static void fill_telemetry(ctl_telemetry_t *tel, int mode)
     tel->mode = mode;
     tel->det_a = g_ctl.last.det_a;
     tel->margin = g_ctl.last.margin;
+    tel->kl = g_ctl.last.kl;
     for (i = 0; i < FBM_NB; ++i) {
         tel->vdot_b[i] = g_ctl.last.vdot_b[i];
     }
     for (i = 0; i < FBM_NMOM; ++i) {
         tel->momentum[i] = g_ctl.last.momentum[i];
+        tel->mom_hold[i] = g_ctl.last.mom_hold[i];
     }
     for (i = 0; i < FBM_NA; ++i) {
         tel->qddot_r[i] = g_ctl.last.qddot_r[i];

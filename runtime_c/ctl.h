@@ -107,6 +107,8 @@ typedef struct {
     double margin;               /* reaction margin at this state, [0, 1] */
     double vdot_b[FBM_NB];       /* base acceleration the law used */
     double momentum[FBM_NMOM];   /* momentum rows of ctrl_mc at this state */
+    double mom_hold[FBM_NMOM];   /* the held momentum this step's law was given (0 before an entry) */
+    double kl;                   /* the self-motion damping K_L this step's law was given */
     double qddot_r[FBM_NA];      /* commanded joint acceleration */
     double ref[FBM_NREF];        /* reference of this step (p_d, R_d, V_d, Vdot_d) */
     double s;                    /* path parameter of this step, [0, 1] */

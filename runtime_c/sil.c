@@ -51,34 +51,62 @@ static int tip_position(const double q[FBM_NV], double p[3])
     return genfn_call(&TIP, &g_sil_work, in, 1, out, 2);
 }
 
+/* The log's columns, in order: a name and how many numbered entries (0 for a single column).
+ * The JSON lists the resulting names, so a reader needs no other description of the CSV. */
+typedef struct {
+    const char *name;
+    int count;
+} column_t;
+
+static const column_t COLUMNS[] = {
+    {"t", 0}, {"mode", 0}, {"status", 0}, {"q", FBM_NV}, {"v", FBM_NV}, {"tau", FBM_NA},
+    {"detA", 0}, {"margin", 0}, {"tip", 3}, {"tip_ref", 3}, {"vdot_b", FBM_NB},
+    {"momentum", FBM_NMOM}, {"mom_hold", FBM_NMOM}, {"kl", 0}, {"ref", FBM_NREF}, {"s", 0},
+    {"health", 0}};
+enum { N_COLUMN_GROUPS = (int)(sizeof COLUMNS / sizeof COLUMNS[0]) };
+
+static void write_names(FILE *f, const char *first, const char *sep, const char *quote)
+{
+    int g, i;
+    fputs(first, f);
+    for (g = 0; g < N_COLUMN_GROUPS; ++g) {
+        if (COLUMNS[g].count == 0) {
+            fprintf(f, "%s%s%s%s", g ? sep : "", quote, COLUMNS[g].name, quote);
+        }
+        for (i = 0; i < COLUMNS[g].count; ++i) {
+            fprintf(f, "%s%s%s_%d%s", g || i ? sep : "", quote, COLUMNS[g].name, i, quote);
+        }
+    }
+}
+
 static void write_header(FILE *f)
 {
+    write_names(f, "", ",", "");
+    fputc('\n', f);
+}
+
+static void write_numbers(FILE *f, const double *x, int n)
+{
     int i;
-    fputs("t,mode,status", f);
-    for (i = 0; i < FBM_NV; ++i) fprintf(f, ",q_%d", i);
-    for (i = 0; i < FBM_NV; ++i) fprintf(f, ",v_%d", i);
-    for (i = 0; i < FBM_NA; ++i) fprintf(f, ",tau_%d", i);
-    fputs(",detA,margin", f);
-    for (i = 0; i < 3; ++i) fprintf(f, ",tip_%d", i);
-    for (i = 0; i < 3; ++i) fprintf(f, ",tip_ref_%d", i);
-    for (i = 0; i < FBM_NB; ++i) fprintf(f, ",vdot_b_%d", i);
-    for (i = 0; i < FBM_NMOM; ++i) fprintf(f, ",momentum_%d", i);
-    fputs(",s,health\n", f);
+    for (i = 0; i < n; ++i) fprintf(f, ",%.12g", x[i]);
 }
 
 static void write_row(FILE *f, double t, int status, const double q[FBM_NV], const double v[FBM_NV],
                       const double tau[FBM_NA], const double tip[3], const ctl_telemetry_t *tel)
 {
-    int i;
+    /* in the order of COLUMNS */
     fprintf(f, "%.12g,%d,%d", t, tel->mode, status);
-    for (i = 0; i < FBM_NV; ++i) fprintf(f, ",%.12g", q[i]);
-    for (i = 0; i < FBM_NV; ++i) fprintf(f, ",%.12g", v[i]);
-    for (i = 0; i < FBM_NA; ++i) fprintf(f, ",%.12g", tau[i]);
+    write_numbers(f, q, FBM_NV);
+    write_numbers(f, v, FBM_NV);
+    write_numbers(f, tau, FBM_NA);
     fprintf(f, ",%.12g,%.12g", tel->det_a, tel->margin);
-    for (i = 0; i < 3; ++i) fprintf(f, ",%.12g", tip[i]);
-    for (i = 0; i < 3; ++i) fprintf(f, ",%.12g", tel->ref[i]);
-    for (i = 0; i < FBM_NB; ++i) fprintf(f, ",%.12g", tel->vdot_b[i]);
-    for (i = 0; i < FBM_NMOM; ++i) fprintf(f, ",%.12g", tel->momentum[i]);
+    write_numbers(f, tip, 3);
+    write_numbers(f, tel->ref + FBM_REF_P_D, 3);
+    write_numbers(f, tel->vdot_b, FBM_NB);
+    write_numbers(f, tel->momentum, FBM_NMOM);
+    write_numbers(f, tel->mom_hold, FBM_NMOM);
+    write_numbers(f, &tel->kl, 1);
+    write_numbers(f, tel->ref, FBM_NREF);
     fprintf(f, ",%.12g,%u\n", tel->s, tel->health.flags);
 }
 
@@ -112,10 +140,17 @@ static void write_list(FILE *f, const char *key, const double *x, int n)
     fputs("],\n", f);
 }
 
-static void write_json(FILE *f, const metrics_t *m, const sil_params_t *p, double wall)
+static void write_json(FILE *f, const metrics_t *m, const sil_params_t *p, double wall, const char *csv,
+                       long csv_bytes)
 {
     fputs("{\n", f);
     fprintf(f, "  \"model\": \"%s\",\n", FBM_MODEL_NAME);
+    fprintf(f, "  \"input_hash\": \"%s\",\n", FBM_INPUT_HASH);
+    fprintf(f, "  \"code_digest\": \"%s\",\n", FBM_CODE_DIGEST);
+    fprintf(f, "  \"csv\": \"%s\",\n", csv);
+    fprintf(f, "  \"csv_bytes\": %ld,\n", csv_bytes);
+    write_names(f, "  \"columns\": [", ", ", "\"");
+    fputs("],\n", f);
     fprintf(f, "  \"status\": \"%s\",\n", m->breakdown ? "breakdown" : "completed");
     fprintf(f, "  \"reason\": \"%s\",\n", m->reason);
     fprintf(f, "  \"final_time\": %.12g,\n", m->final_time);
@@ -189,16 +224,23 @@ static int run(const sil_params_t *p, FILE *csv, metrics_t *m)
     return EXIT_DONE;
 }
 
-static int finish(FILE *f, const char *partial, const char *final_name)
+/* Close a file written under its .partial name; 0 and the file removed on any write error. */
+static int close_partial(FILE *f, const char *partial)
 {
     int ok = !ferror(f);
     ok = (fclose(f) == 0) && ok;
-    if (!ok || rename(partial, final_name) != 0) {
+    if (!ok) {
         remove(partial);
-        fprintf(stderr, "fbm_sil: cannot write %s\n", final_name);
-        return 0;
+        fprintf(stderr, "fbm_sil: cannot write %s\n", partial);
     }
-    return 1;
+    return ok;
+}
+
+/* The final name's last path component (the JSON names its CSV by it). */
+static const char *base_name(const char *path)
+{
+    const char *slash = strrchr(path, '/');
+    return slash != NULL ? slash + 1 : path;
 }
 
 int main(int argc, char **argv)
@@ -209,6 +251,7 @@ int main(int argc, char **argv)
         json_part[PATH_MAX_LEN];
     FILE *csv, *json;
     struct timespec start, end;
+    long csv_bytes;
     int rc;
     if (argc != 3) {
         fprintf(stderr, "usage: fbm_sil PARAMS OUT_PREFIX   (model %s)\n", FBM_MODEL_NAME);
@@ -247,15 +290,27 @@ int main(int argc, char **argv)
         fprintf(stderr, "fbm_sil: cannot open %s for writing\n", json_part);
         return EXIT_IO;
     }
+    /* Both files are complete and closed under their .partial names before either is renamed,
+     * so the old pair stays until the new one is whole; the JSON names its CSV and its size, so
+     * a pair mixed by a kill between the two renames is detected by the reader. */
+    fflush(csv);
+    csv_bytes = ftell(csv);
     write_json(json, &metrics, &params,
-               (double)(end.tv_sec - start.tv_sec) + 1e-9 * (double)(end.tv_nsec - start.tv_nsec));
-    if (!finish(csv, csv_part, csv_name)) {
+               (double)(end.tv_sec - start.tv_sec) + 1e-9 * (double)(end.tv_nsec - start.tv_nsec),
+               base_name(csv_name), csv_bytes);
+    if (!close_partial(csv, csv_part)) {
         fclose(json);
         remove(json_part);
         return EXIT_IO;
     }
-    if (!finish(json, json_part, json_name)) {
-        remove(csv_name);
+    if (!close_partial(json, json_part)) {
+        remove(csv_part);
+        return EXIT_IO;
+    }
+    if (rename(csv_part, csv_name) != 0 || rename(json_part, json_name) != 0) {
+        remove(csv_part);
+        remove(json_part);
+        fprintf(stderr, "fbm_sil: cannot rename the logs into place at %s\n", argv[2]);
         return EXIT_IO;
     }
     printf("%s %s at t = %.3f s: %s\n", FBM_MODEL_NAME, metrics.breakdown ? "breakdown" : "completed",

@@ -20,8 +20,7 @@ import scipy.signal
 from scipy.optimize import linear_sum_assignment
 
 from codegen.analysis import lmi
-from codegen.analysis import (ClosedLoop, add_parser, analyze, closed_loop, modal_analysis,
-                              references, write_index)
+from codegen.analysis import ClosedLoop, add_parser, analyze, closed_loop, modal_analysis, write_index
 from codegen.contract import gain_slices, pack_gains
 from codegen.model import load_model
 from codegen.reference.controller import ReferenceController
@@ -244,7 +243,6 @@ def test_outputs_are_the_base_deflection_and_the_tip_error(planar):
 
 # -- python-control against numpy / scipy --------------------------------------------------------
 def test_python_control_poles_frequency_and_time_responses_agree_with_numpy_and_scipy(planar):
-    model = planar.model
     gains = load_scenario("planar3/slow_vs").law_gains()
     q, v, ref, mom = _moving_point(planar, seed=11)
     sys = planar.linearize("vs", q, v, ref, mom, gains)
@@ -373,8 +371,9 @@ class _RecordingLoop(ReferenceLoop):
         return ref
 
 
-def test_rebuilt_reference_matches_the_python_closed_loop(scenario_out):
-    # planar3/fast_mc re-parameterises inside MC and re-plans after t_out: the hardest rebuild
+def test_logged_reference_matches_the_python_closed_loop(scenario_out):
+    # planar3/fast_mc re-parameterises inside MC and re-plans after t_out: the reference the C
+    # runtime logs (and the analysis freezes) is the one the Python loop builds independently
     from codegen.logs import load_run
 
     scenario = load_scenario("planar3/fast_mc")
@@ -384,11 +383,8 @@ def test_rebuilt_reference_matches_the_python_closed_loop(scenario_out):
     until = min(1.5, run.t[-2])
     loop.run(until)
     expected = np.array(loop.refs)
-    R0 = np.array(closed_loop(scenario.model).terms["tip"](run.stack("q")[0])[1])
-    refs, mismatch = references(scenario, run, R0)
-    n = len(expected)
-    assert mismatch < 1e-8
-    assert np.abs(refs[:n] - expected).max() < 1e-6
+    assert np.abs(run.reference[: len(expected)] - expected).max() < 1e-6
+    assert np.abs(run.stack("tip_ref") - run.reference[:, :3]).max() == 0.0
 
 
 @pytest.mark.parametrize("ref", ["planar3/fast_mc", "jemrms_sfa/sim_b"])
@@ -403,7 +399,6 @@ def test_analyze_writes_the_json_and_the_figures(scenario_out, tmp_path, ref):
     nv = load_model(model).nv
     assert data["ref"] == ref and len(data["points"]) >= 12
     assert data["linearisation"]["states"][0].startswith("q_") and len(data["linearisation"]["states"]) == 2 * nv
-    assert data["linearisation"]["reference_rebuild_error"] < 1e-8
     for point in data["points"]:
         for mode in ("vs", "vs_off", "mc"):
             rec = point["modes"][mode]

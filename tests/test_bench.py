@@ -2,7 +2,8 @@
 documented shape, and every pair it times computed the same numbers.
 
 The harness executables are built by `make bench-build` (about three minutes, so not by the
-test suite); the test is skipped when they are missing or older than their sources.
+test suite); the test is skipped when they are missing or older than their sources (a failure
+under `make test`, which builds them first).
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import sys
 import pytest
 
 from codegen.paths import REPO_ROOT
+from helpers import require_built
 
 MODELS = ("planar3", "jemrms_sfa")
 VARIANTS = ("shipped", "tuned")
@@ -39,13 +41,9 @@ def _sources():
 
 @pytest.fixture(scope="module")
 def bench_result(tmp_path_factory):
-    exes = [REPO_ROOT / "build" / "bench" / m / f"harness_{v}" for m in MODELS for v in VARIANTS]
-    missing = [e for e in exes if not e.is_file()]
-    if missing:
-        pytest.skip(f"{missing[0].relative_to(REPO_ROOT)} is not built: run `make bench-build`")
-    newest = max(p.stat().st_mtime for p in _sources())
-    if any(e.stat().st_mtime < newest for e in exes):
-        pytest.skip("the bench harness is older than its sources: run `make bench-build`")
+    for m in MODELS:
+        for v in VARIANTS:
+            require_built(REPO_ROOT / "build" / "bench" / m / f"harness_{v}", "make bench-build", _sources())
     tmp = tmp_path_factory.mktemp("bench")
     out = tmp / "bench.json"
     proc = subprocess.run([sys.executable, str(REPO_ROOT / "bench" / "run.py"), "--quick", "--no-doc",

@@ -14,7 +14,7 @@ import codegen.derive.bridge as bridge
 from codegen.errors import BridgeError
 from codegen.paths import BRIDGE_EXE, model_dir
 
-from conftest import assert_rel, random_states
+from helpers import assert_rel, random_states
 
 URDF = model_dir("planar3") / "planar3.urdf"
 

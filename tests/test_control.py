@@ -8,7 +8,7 @@ import pytest
 from codegen.contract import MODES, gain_slices, output_layout
 from codegen.reference.controller import ReferenceController
 
-from conftest import assert_rel, random_control_inputs
+from helpers import assert_rel, random_control_inputs
 
 
 def _call(f, inputs):
@@ -129,8 +129,6 @@ def test_self_motion_damping_adds_minus_kl_times_the_self_motion(model, symbolic
 
 def test_mc_commands_the_momentum_rate(model, symbolic, reference):
     # MC (eq. 13): dL/dt = K_mc (L_hold - L) on the held momentum rows.
-    k = model.k
-    k_mom = model.control.momentum_rows(k)
     for inputs in random_control_inputs(model, 32):
         q, v = inputs["q_all"], inputs["v_all"]
         out = _call(symbolic["ctrl_mc"], inputs)

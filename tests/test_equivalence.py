@@ -13,7 +13,7 @@ from codegen.derive.control import derive_control
 from codegen.derive.equivalence import merge_equivalent
 from codegen.derive.symbolic import derive
 
-from conftest import random_control_inputs
+from helpers import random_control_inputs
 
 
 def _function(outputs):

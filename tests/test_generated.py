@@ -6,13 +6,12 @@ import ctypes
 import re
 
 import numpy as np
-import pytest
 
 from codegen.emit.compiled import load_manifest
 from codegen.emit.generate import generate
 from codegen.paths import REPO_ROOT
 
-from conftest import assert_rel, random_control_inputs
+from helpers import assert_rel, random_control_inputs
 
 REQUIRED_KEYS = {"library", "urdf", "model_file", "flexible_joints", "actuated_joints",
                  "end_effector_frame", "je_frame", "input_hash", "casadi", "pinocchio", "functions"}

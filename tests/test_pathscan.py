@@ -9,7 +9,7 @@ from codegen.model import load_model
 from codegen.logs import load_run
 from codegen.sim.scan import format_run_table, format_table, scan_path, scan_run
 from codegen.reference.controller import ReferenceController
-from conftest import NumericReference
+from helpers import NumericReference
 
 
 def test_planar3_starts_on_the_paper_path():

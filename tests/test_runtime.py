@@ -14,7 +14,7 @@ from codegen.reference.controller import ReferenceController
 from codegen.reference.loop import ReferenceLoop
 from codegen.scenario import list_scenarios, load_scenario
 
-from conftest import SHIPPED_MODELS
+from helpers import SHIPPED_MODELS, require_built
 
 SCENARIOS = [ref for model in SHIPPED_MODELS for ref in list_scenarios(model)]
 C_TESTS = ["test_ctl", "test_params"]
@@ -23,8 +23,7 @@ C_TESTS = ["test_ctl", "test_params"]
 @pytest.mark.parametrize("model_name", SHIPPED_MODELS)
 @pytest.mark.parametrize("program", C_TESTS)
 def test_c_unit_tests_pass(model_name, program):
-    exe = BUILD_DIR / model_name / "tests" / program
-    assert exe.is_file(), f"{exe} is not built: run `make ctests`"
+    exe = require_built(BUILD_DIR / model_name / "tests" / program, "make ctests")
     result = subprocess.run([str(exe)], capture_output=True, text=True, timeout=600)
     last = result.stdout.strip().splitlines()[-1]
     assert result.returncode == 0 and last.endswith(" 0 failed"), result.stdout[-3000:] + result.stderr[-3000:]

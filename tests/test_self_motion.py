@@ -11,7 +11,7 @@ from codegen.emit.compiled import load_compiled
 from codegen.contract import gain_slices
 from codegen.paths import REPO_ROOT
 from codegen.scenario import load_scenario
-from conftest import NumericReference
+from helpers import NumericReference
 
 _spec = importlib.util.spec_from_file_location("self_motion_at_rest", REPO_ROOT / "tools" / "self_motion_at_rest.py")
 tool = importlib.util.module_from_spec(_spec)

@@ -7,7 +7,7 @@ import pinocchio as pin
 import pytest
 
 from codegen.reference.controller import ReferenceController
-from conftest import assert_rel, random_states
+from helpers import assert_rel, random_states
 
 RTOL = 1e-12
 

@@ -17,7 +17,7 @@ outputs
     [0, 1], the dimensionless distance of the VS law from its singularity: docs/design.md),
     ``momentum`` (k_mom, the momentum ``ctrl_mc`` holds, for sample-and-hold).
 
-The laws (section 2 of the SPEC; eq. N are the paper's):
+The laws (docs/method.md; eq. N are the paper's):
 
 * resolved acceleration, eq. 15: ``Vdot_r = Vdot_d + K_d (V_d - V_e) + K_p e`` in the world
   frame, ``e = [p_d - p; e_R]`` with the orientation error
@@ -50,25 +50,16 @@ import numpy as np
 
 from .equivalence import sx_function
 from ..contract import MODES, REF, gain_slices, input_layout, output_layout
-from .linalg import MinNormSolver, cofactor_null_vector, frobenius_margin, signed_det, solve_square
+from .linalg import (MinNormSolver, blockdiag_rotation, cofactor_null_vector, frobenius_margin, signed_det,
+                     solve_square, vee_skew)
 from .symbolic import momentum_matrix
-
-
-def _blockdiag(R):
-    Z = ca.SX.zeros(3, 3)
-    return ca.vertcat(ca.horzcat(R, Z), ca.horzcat(Z, R))
-
-
-def _vee_skew(R):
-    """``vee((R - R^T) / 2)``: ``sin(angle) axis`` of a rotation matrix."""
-    return 0.5 * ca.vertcat(R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1])
 
 
 class _Quantities:
     """The model quantities every mode needs, as SX expressions of the inputs."""
 
     def __init__(self, model, pf, syms, coupling_rate="rnea"):
-        k, n = model.k, model.n
+        k = model.k
         self.model = model
         q, v = syms["q_all"], syms["v_all"]
         self.q, self.v, self.qdot, self.v_b = q, v, v[k:], v[:k]
@@ -78,7 +69,7 @@ class _Quantities:
         self.c_b, self.c_m = b[:k], b[k:]
         p, R, J_w, _, drift = pf[f"frame_{model.ee_frame}"](q, v)
         R_b = pf[f"frame_{model.je_frame}"](q, v)[1]
-        to_base = _blockdiag(R_b.T)
+        to_base = blockdiag_rotation(R_b.T)
         rows = list(model.task_rows)
         self.J_e = ca.mtimes(to_base, J_w[:, k:])[rows, :]
         self.J_eb = ca.mtimes(to_base, J_w[:, :k])[rows, :]
@@ -120,7 +111,7 @@ class _Quantities:
     def _reference(self, ref, gains, p, R, J_w, to_base, rows):
         p_d, R_d = ref[REF["p_d"]], ca.reshape(ref[REF["R_d"]], 3, 3)
         V_d, A_d = ref[REF["V_d"]], ref[REF["Vdot_d"]]
-        error = ca.vertcat(p_d - p, _vee_skew(ca.mtimes(R_d, R.T)))
+        error = ca.vertcat(p_d - p, vee_skew(ca.mtimes(R_d, R.T)))
         V_e = ca.mtimes(J_w, self.v)
         g = gain_slices(self.model)
         Vdot_r = A_d + gains[g["kd"]] * (V_d - V_e) + gains[g["kp"]] * error

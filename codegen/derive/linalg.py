@@ -9,6 +9,18 @@ from __future__ import annotations
 import casadi as ca
 
 
+def vee_skew(R):
+    """``vee((R - R^T) / 2)`` of a 3 x 3 SX matrix: ``sin(angle) axis`` of a rotation, the
+    orientation error of resolved-acceleration control (exact to first order, smooth at zero)."""
+    return 0.5 * ca.vertcat(R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1])
+
+
+def blockdiag_rotation(R):
+    """``[[R, 0], [0, R]]``: a rotation applied to both halves of a twist ``[v; w]``."""
+    Z = ca.SX.zeros(3, 3)
+    return ca.vertcat(ca.horzcat(R, Z), ca.horzcat(Z, R))
+
+
 def _givens_qr(A):
     """Givens QR of a tall SX matrix (rows >= cols): upper-triangular ``R`` and the rotations.
 

@@ -41,7 +41,8 @@ import casadi as ca
 import numpy as np
 
 from .equivalence import sx_function
-from .linalg import MinNormSolver, frobenius_margin, gram_det, gram_det_of_rows, signed_det
+from .linalg import (MinNormSolver, blockdiag_rotation, frobenius_margin, gram_det, gram_det_of_rows,
+                     signed_det)
 
 
 @dataclass(frozen=True)
@@ -52,11 +53,6 @@ class Term:
     inputs: tuple
     outputs: tuple
     doc: str
-
-
-def _blockdiag_rotation(R):
-    Z = ca.SX.zeros(3, 3)
-    return ca.vertcat(ca.horzcat(R, Z), ca.horzcat(Z, R))
 
 
 def momentum_matrix(model, pin_functions, q, H_bm, R_b):
@@ -104,7 +100,7 @@ def derive(model, pin_functions):
     H_bm = M[:k, k:]
     tip_p, tip_R, tip_J, _, _ = pin_functions[f"frame_{model.ee_frame}"](q, v)
     base_p, base_R = pin_functions[f"frame_{model.je_frame}"](q, v)[:2]
-    J_rel = ca.mtimes(_blockdiag_rotation(base_R.T), tip_J[:, k:])
+    J_rel = ca.mtimes(blockdiag_rotation(base_R.T), tip_J[:, k:])
     J_e = J_rel[list(model.task_rows), :]
     A = ca.vertcat(J_e, H_bm)
     detA = signed_det(A) if A.size1() == A.size2() else gram_det(A)

@@ -27,14 +27,14 @@ import pinocchio as pin
 
 from .. import __version__
 from ..contract import c_macros, input_layout, output_layout
-from ..derive.bridge import pinocchio_functions
+from ..derive import derive_model
 from ..derive.control import __doc__ as CONTROL_CONVENTIONS
-from ..derive.control import derive_control
 from ..derive.symbolic import __doc__ as CONVENTIONS
-from ..derive.symbolic import derive
 from ..model import load_model
 from ..paths import generated_dir, library_path, relative
 from .atomic import exclusive, recover_tree, replace_tree, same_tree
+from .compiled import load_manifest
+from .derived import cache_folder, save_functions
 
 _CODEGEN_OPTIONS = {"with_header": True}
 
@@ -300,8 +300,7 @@ def generate(model_ref, destination=None):
         The output folder.
     """
     model = load_model(model_ref)
-    pin_functions = pinocchio_functions(model)
-    functions = {**derive(model, pin_functions), **derive_control(model, pin_functions)}
+    functions = derive_model(model)
     destination = Path(destination) if destination else generated_dir(model.name)
     parent = destination.parent
     parent.mkdir(parents=True, exist_ok=True)
@@ -318,4 +317,5 @@ def generate(model_ref, destination=None):
                 replace_tree(staging, destination)
         finally:
             shutil.rmtree(staging, ignore_errors=True)
+    save_functions(functions, cache_folder(model.name, load_manifest(model.name, destination)["code_digest"]))
     return destination

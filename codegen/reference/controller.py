@@ -52,7 +52,7 @@ class ReferenceController:
 
     # -- model quantities -------------------------------------------------------------------
     def _kinematics(self, q, v):
-        pm, d, k = self.pm, self.data, self.model.k
+        pm, d = self.pm, self.data
         pin.forwardKinematics(pm, d, q, v, np.zeros(pm.nv))
         pin.computeJointJacobians(pm, d, q)
         pin.updateFramePlacements(pm, d)

@@ -1,0 +1,135 @@
+"""What the tests share besides fixtures: the model lists, random states and inputs, a norm-wise
+assertion, and the numeric Pinocchio reference of the generated terms."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import fixture_models
+from codegen.contract import input_layout, pack_gains
+
+SHIPPED_MODELS = ["planar3", "jemrms_sfa"]
+#: Every model the generic tests run on: the shipped ones and a fixture kept outside models/.
+ALL_MODELS = SHIPPED_MODELS + [fixture_models.NAME]
+N_STATES = 128
+
+
+def require_built(path, command, newer_than=()):
+    """``path`` if it is built (and not older than the files ``newer_than``); otherwise skip the
+    test with the command that builds it, or fail under ``make test`` (``FBM_REQUIRE_BUILDS``
+    set: there everything is built first, and a missing build is a failure, not a skip)."""
+    path = Path(path)
+    if not path.is_file():
+        reason = f"{path} is not built: run `{command}`"
+    elif any(Path(p).stat().st_mtime > path.stat().st_mtime for p in newer_than):
+        reason = f"{path} is older than its sources: run `{command}`"
+    else:
+        return path
+    if os.environ.get("FBM_REQUIRE_BUILDS"):
+        pytest.fail(reason)
+    pytest.skip(reason)
+
+
+def assert_rel(actual, expected, tol, what=""):
+    """Norm-wise relative error below ``tol``; on failure print both values."""
+    a, e = np.atleast_1d(np.asarray(actual, float)), np.atleast_1d(np.asarray(expected, float))
+    assert a.shape == e.shape, f"{what}: shape {a.shape} != expected {e.shape}"
+    scale = np.linalg.norm(e)
+    err = np.linalg.norm(a - e) / scale if scale > 0 else np.linalg.norm(a)
+    assert err <= tol, f"{what}: relative error {err:.3e} > {tol:.1e}\nactual:\n{a}\nexpected:\n{e}"
+
+
+def random_states(model, count=N_STATES, seed=0):
+    """``count`` random (q_all, v_all, tau): small base deflections, arm anywhere."""
+    rng = np.random.default_rng(seed)
+    k, n = model.k, model.n
+    states = []
+    for _ in range(count):
+        q = model.q_rest.copy()
+        q[:k] += rng.uniform(-0.05, 0.05, k)
+        q[k:] = rng.uniform(-np.pi, np.pi, n)
+        v = rng.normal(0.0, 1.0, model.nv)
+        tau = rng.normal(0.0, 1.0, n)
+        states.append((q, v, tau))
+    return states
+
+
+def random_control_inputs(model, count=N_STATES, seed=1):
+    """Random inputs of the control laws: a state, a reference near the tip, momentum, gains."""
+    rng = np.random.default_rng(seed)
+    ref_model = NumericReference(model)
+    out = []
+    for q, v, _ in random_states(model, count, seed):
+        p, R = ref_model.tip(q)
+        axis = rng.normal(size=3)
+        angle = rng.uniform(0.0, 0.2)
+        R_d = pin.exp3(axis / np.linalg.norm(axis) * angle) @ R
+        ref = np.concatenate([p + rng.normal(0, 0.01, 3), R_d.ravel(order="F"),
+                              rng.normal(0, 0.1, 6), rng.normal(0, 0.5, 6)])
+        sizes = dict(input_layout(model))
+        mom_hold = rng.normal(0, 0.1, sizes["mom_hold"])
+        gains = pack_gains(model, kp=rng.uniform(1e2, 2e4, 6), kd=rng.uniform(10, 200, 6),
+                           kvs=rng.uniform(0, 20, model.k), kmc=rng.uniform(10, 200, sizes["mom_hold"]),
+                           kl=rng.uniform(0.5, 5))
+        vdot_b_meas = rng.normal(0, 0.1, model.k)
+        out.append({"q_all": q, "v_all": v, "ref": ref, "mom_hold": mom_hold, "gains": gains,
+                    "vdot_b_meas": vdot_b_meas})
+    return out
+
+
+class NumericReference:
+    """The same quantities computed with numeric Pinocchio, independently of the generator."""
+
+    def __init__(self, model):
+        self.model = model
+        self.pm = model.pin_model
+        self.data = self.pm.createData()
+        self.ee = self.pm.getFrameId(model.ee_frame)
+        self.base = self.pm.getFrameId(model.je_frame)
+
+    def mass(self, q):
+        M = pin.crba(self.pm, self.data, q)
+        return np.triu(M) + np.triu(M, 1).T
+
+    def bias(self, q, v):
+        return pin.rnea(self.pm, self.data, q, v, np.zeros(self.pm.nv))
+
+    def generalised_force(self, q, v, tau):
+        m = self.model
+        k = m.k
+        spring = -m.base_stiffness * (q[:k] - m.q_rest[:k]) - m.base_damping * v[:k]
+        return np.concatenate([spring, tau - m.arm_damping * v[k:]])
+
+    def fd(self, q, v, tau):
+        return pin.aba(self.pm, self.data, q, v, self.generalised_force(q, v, tau))
+
+    def Je(self, q):
+        pin.framesForwardKinematics(self.pm, self.data, q)
+        J = pin.computeFrameJacobian(self.pm, self.data, q, self.ee, pin.LOCAL_WORLD_ALIGNED)
+        R = self.data.oMf[self.base].rotation
+        J_rel = np.vstack([R.T @ J[:3, self.model.k:], R.T @ J[3:, self.model.k:]])
+        return J_rel[list(self.model.task_rows), :]
+
+    def Hbm(self, q):
+        return self.mass(q)[: self.model.k, self.model.k:]
+
+    def A(self, q):
+        return np.vstack([self.Je(q), self.Hbm(q)])
+
+    def Jcom(self, q):
+        return pin.jacobianCenterOfMass(self.pm, self.data, q)
+
+    def tip(self, q):
+        pin.framesForwardKinematics(self.pm, self.data, q)
+        return self.data.oMf[self.ee].translation.copy(), self.data.oMf[self.ee].rotation.copy()
+
+    def tip_relative(self, q):
+        """Tip position relative to the je_frame, in its axes (for finite differences of J_e)."""
+        pin.framesForwardKinematics(self.pm, self.data, q)
+        b, e = self.data.oMf[self.base], self.data.oMf[self.ee]
+        return b.rotation.T @ (e.translation - b.translation)
