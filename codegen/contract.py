@@ -12,12 +12,34 @@ from __future__ import annotations
 #: column.
 MODES = ("vs", "vs_off", "mc")
 
+#: The runtime's status codes (``ctl_status_t``): name, value, what it says. Values below
+#: :data:`STATUS_ERROR_FIRST` mean the outputs are the law's own.
+STATUSES = (
+    ("OK", 0, "ok"),
+    ("SATURATED", 1, "saturated"),
+    ("ERR_NULL", 16, "null pointer argument"),
+    ("ERR_NOT_INITIALISED", 17, "not initialised"),
+    ("ERR_ALREADY_INITIALISED", 18, "already initialised"),
+    ("ERR_PARAMS", 19, "invalid parameter table"),
+    ("ERR_WORK", 20, "work memory too small"),
+    ("ERR_SPARSITY", 21, "generated output not dense"),
+    ("ERR_INPUT", 22, "invalid input"),
+    ("ERR_OUTPUT", 23, "non-finite law output"),
+    ("ERR_LAYOUT", 24, "law interface differs from the generated header"),
+)
+STATUS_ERROR_FIRST = 16
+
 #: The reference of one step, world frame: the desired tip position, rotation (column-major),
 #: twist ``[v; w]`` and its derivative.
 REF_LAYOUT = (("p_d", 3), ("R_d", 9), ("V_d", 6), ("Vdot_d", 6))
 
 #: When the self-motion damping ``K_L`` of the VS law acts (the runtime's ``ctl_damping_t``).
 SELF_MOTION_DAMPING = ("never", "after_exit", "always")
+
+#: How the supervisor enters and leaves the neighbourhood (``ctl_enter_t``, ``ctl_exit_t``; the
+#: meaning of each is in runtime_c/ctl.h).
+ENTER_TRIGGERS = ("never", "base_accel", "det_below", "time", "margin_below")
+EXIT_TRIGGERS = ("never", "det_above", "time", "margin_above")
 
 
 def _offsets(layout):
@@ -98,6 +120,13 @@ def c_macros(model):
     for i, name in enumerate(MODES):
         lines.append(f"#define FBM_MODE_{name.upper()} {i}")
     lines.append(f"#define FBM_N_MODES {len(MODES)}")
-    for i, name in enumerate(SELF_MOTION_DAMPING):
-        lines.append(f"#define FBM_DAMPING_{name.upper()} {i}")
+    lines.append("/* X(mode, law term, name) for every mode, in order */")
+    lines.append("#define FBM_MODES(X) " + " ".join(f'X({m.upper()}, ctrl_{m}, "{m}")' for m in MODES))
+    lines.append("/* X(name, value, text) for every status of the runtime */")
+    lines.append("#define FBM_STATUSES(X) " + " ".join(f'X({n}, {v}, "{t}")' for n, v, t in STATUSES))
+    lines.append(f"#define FBM_STATUS_ERROR_FIRST {STATUS_ERROR_FIRST}")
+    for macro, names in (("FBM_DAMPING", SELF_MOTION_DAMPING), ("FBM_ENTER", ENTER_TRIGGERS),
+                         ("FBM_EXIT", EXIT_TRIGGERS)):
+        lines.append(f"/* X(name, text) for every choice of {macro.lower()[4:]}, numbered from 0 */")
+        lines.append(f"#define {macro}(X) " + " ".join(f'X({n.upper()}, "{n}")' for n in names))
     return lines

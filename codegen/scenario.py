@@ -10,13 +10,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .contract import MODES, SELF_MOTION_DAMPING, pack_gains
+from .contract import ENTER_TRIGGERS, EXIT_TRIGGERS, MODES, SELF_MOTION_DAMPING, pack_gains
 from .errors import ModelFileError, ParameterError
 from .model import TWIST_COMPONENTS, load_model
 from .paths import model_dir
 
-ENTER_TRIGGERS = ("never", "base_accel", "det_below", "time", "margin_below")
-EXIT_TRIGGERS = ("never", "det_above", "time", "margin_above")
 
 _SCHEMA = {
     "": {"description", "motion", "gains", "neighbourhood", "limits", "initial"},

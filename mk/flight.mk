@@ -149,12 +149,12 @@ build/$(1)/flight/cg0/$(1).o: generated/$(1)/manifest.json
 build/$(1)/flight/stack-host.txt: $$(FL_HOST_OBJ_$(1)) $$(FL_CG0_OBJ_$(1)) tools/stack_depth.py
 	@echo "== check $(1): static frames, no recursion, worst stack depth (x86-64)"
 	$(PY) tools/stack_depth.py --label "$(1) -O0 (call graph as written)" --prefix $(1)_ \
-		--genfn-source runtime_c/ctl.c --genfn-source runtime_c/plant.c --entry ctl_step build/$(1)/flight/cg0 >/dev/null
-	$(PY) tools/stack_depth.py --label "$(1) x86-64" --red-zone 128 --prefix $(1)_ --genfn-source runtime_c/ctl.c \
+		--genfn-source runtime_c/ctl.c --genfn-source generated/$(1)/$(1)_model.h --genfn-source runtime_c/plant.c --entry ctl_step build/$(1)/flight/cg0 >/dev/null
+	$(PY) tools/stack_depth.py --label "$(1) x86-64" --red-zone 128 --prefix $(1)_ --genfn-source runtime_c/ctl.c --genfn-source generated/$(1)/$(1)_model.h \
 		--entry ctl_step --entry ctl_init --budget $(STACK_BUDGET) build/$(1)/flight/host > $$@.tmp
 	$(PY) tools/stack_depth.py --label "$(1) x86-64" --red-zone 128 --prefix $(1)_ --genfn-source runtime_c/plant.c \
 		--entry plant_rk4 --budget $(STACK_BUDGET) build/$(1)/flight/host | tail -n +2 >> $$@.tmp
-	$(PY) tools/stack_depth.py --label "$(1) x86-64" --red-zone 128 --prefix $(1)_ --genfn-source runtime_c/ctl.c \
+	$(PY) tools/stack_depth.py --label "$(1) x86-64" --red-zone 128 --prefix $(1)_ --genfn-source runtime_c/ctl.c --genfn-source generated/$(1)/$(1)_model.h \
 		--entry sil_params_parse --allow-external '$$(PARSE_EXTERNALS)' build/$(1)/flight/host | tail -n +2 >> $$@.tmp
 	@mv $$@.tmp $$@
 
@@ -186,7 +186,7 @@ build/$(1)/flight/arm-image/image.elf: tools/arm_image.c $$(FL_ARM_OBJ_$(1))
 build/$(1)/flight/arm-size.txt: build/$(1)/flight/arm-image/image.elf tools/arm_size.py
 	@echo "== check $(1): the Cortex-M7 build, sizes and stack"
 	$(PY) tools/arm_size.py --label "$(1) cortex-m7" --prefix $(1)_ $$< build/$(1)/flight/arm-image/base.elf > $$@.tmp
-	$(PY) tools/stack_depth.py --label "$(1) cortex-m7" --prefix $(1)_ --genfn-source runtime_c/ctl.c \
+	$(PY) tools/stack_depth.py --label "$(1) cortex-m7" --prefix $(1)_ --genfn-source runtime_c/ctl.c --genfn-source generated/$(1)/$(1)_model.h \
 		--entry ctl_step --entry ctl_init --budget $(STACK_BUDGET) build/$(1)/flight/arm >> $$@.tmp
 	$(PY) tools/stack_depth.py --label "$(1) cortex-m7" --prefix $(1)_ --genfn-source runtime_c/plant.c \
 		--entry plant_rk4 --budget $(STACK_BUDGET) build/$(1)/flight/arm | tail -n +2 >> $$@.tmp
@@ -226,7 +226,7 @@ build/$(1)/flight/runs/%.ok: build/$(1)/flight/san/fbm_sil build/$(1)/flight/hos
 	set -o pipefail; $(SAN_ENV) build/$(1)/flight/san/fbm_sil build/$(1)/flight/params/$$*.params $$(@D)/$$*/san1 | tail -n 1
 	$(SAN_ENV) build/$(1)/flight/san/fbm_sil build/$(1)/flight/params/$$*.params $$(@D)/$$*/san2 >/dev/null
 	cmp $$(@D)/$$*/san1.csv $$(@D)/$$*/san2.csv
-	diff <(grep -v wall_time $$(@D)/$$*/san1.json) <(grep -v wall_time $$(@D)/$$*/san2.json)
+	diff <(grep -v 'wall_time\|"csv"' $$(@D)/$$*/san1.json) <(grep -v 'wall_time\|"csv"' $$(@D)/$$*/san2.json)
 	set -o pipefail; $(VALGRIND) build/$(1)/flight/host-sil/fbm_sil build/$(1)/flight/params/$$*.short.params $$(@D)/$$*/vg | tail -n 1
 	$(SAN_ENV) build/$(1)/flight/san/fbm_sil build/$(1)/flight/params/$$*.short.params $$(@D)/$$*/san_short >/dev/null
 	cmp $$(@D)/$$*/vg.csv $$(@D)/$$*/san_short.csv

@@ -6,9 +6,10 @@
 #include "genfn.h"
 #include "traj.h"
 
-static const genfn_t LAWS[FBM_N_MODES] = {
-    [FBM_MODE_VS] = GENFN(ctrl_vs), [FBM_MODE_VS_OFF] = GENFN(ctrl_vs_off),
-    [FBM_MODE_MC] = GENFN(ctrl_mc)};
+/* The law of every mode, in mode order (FBM_MODES, codegen/contract.py). */
+#define CTL_LAW_ITEM(mode, term, name) GENFN(term),
+static const genfn_t LAWS[FBM_N_MODES] = {FBM_MODES(CTL_LAW_ITEM)};
+#undef CTL_LAW_ITEM
 static const genfn_t TIP = GENFN(tip);
 static const double Q_REST[FBM_NV] = FBM_Q_REST;
 static const double TORQUE_LIMIT[FBM_NA] = FBM_TORQUE_LIMIT;
@@ -478,18 +479,10 @@ ctl_status_t ctl_step(double t, const double q[FBM_NV], const double v[FBM_NV],
 
 const char *ctl_status_name(ctl_status_t status)
 {
+#define CTL_STATUS_CASE(name, value, text) case CTL_##name: return text;
     switch (status) {
-    case CTL_OK: return "ok";
-    case CTL_SATURATED: return "saturated";
-    case CTL_ERR_NULL: return "null pointer argument";
-    case CTL_ERR_NOT_INITIALISED: return "not initialised";
-    case CTL_ERR_ALREADY_INITIALISED: return "already initialised";
-    case CTL_ERR_PARAMS: return "invalid parameter table";
-    case CTL_ERR_WORK: return "work memory too small";
-    case CTL_ERR_SPARSITY: return "generated output not dense";
-    case CTL_ERR_INPUT: return "invalid input";
-    case CTL_ERR_OUTPUT: return "non-finite law output";
-    case CTL_ERR_LAYOUT: return "law interface differs from the generated header";
+    FBM_STATUSES(CTL_STATUS_CASE)
     default: return "unknown status";
     }
+#undef CTL_STATUS_CASE
 }

@@ -10,51 +10,57 @@
 
 #include "fbm_model.h"
 
-/* Status of every call. Values below CTL_ERR_FIRST mean the outputs are the law's outputs. */
-typedef enum {
-    CTL_OK = 0,                  /* outputs computed */
-    CTL_SATURATED = 1,           /* outputs computed, at least one torque clamped to its limit */
-    CTL_ERR_FIRST = 16,
-    CTL_ERR_NULL = 16,           /* a required pointer argument is NULL; nothing written */
-    CTL_ERR_NOT_INITIALISED = 17,/* ctl_step or ctl_terminate before ctl_init */
-    CTL_ERR_ALREADY_INITIALISED = 18, /* ctl_init twice without ctl_terminate */
-    CTL_ERR_PARAMS = 19,         /* the parameter table failed validation; see ctl_params_check */
-    CTL_ERR_WORK = 20,           /* a generated function needs more work memory than reserved */
-    CTL_ERR_SPARSITY = 21,       /* a generated output is not dense */
-    CTL_ERR_INPUT = 22,          /* an input is non-finite or out of range: safe torque output */
-    CTL_ERR_OUTPUT = 23,         /* the law's output is non-finite: safe torque output */
-    CTL_ERR_LAYOUT = 24          /* a law's inputs or outputs differ from the header's layout */
-} ctl_status_t;
+/* Status of every call: the codes of codegen/contract.py (FBM_STATUSES), as CTL_<name>. Values
+ * below CTL_ERR_FIRST mean the outputs are the law's outputs.
+ *   OK                      outputs computed
+ *   SATURATED               outputs computed, at least one torque clamped to its limit
+ *   ERR_NULL                a required pointer argument is NULL; nothing written
+ *   ERR_NOT_INITIALISED     ctl_step or ctl_terminate before ctl_init
+ *   ERR_ALREADY_INITIALISED ctl_init twice without ctl_terminate
+ *   ERR_PARAMS              the parameter table failed validation; see ctl_params_check
+ *   ERR_WORK                a generated function needs more work memory than reserved
+ *   ERR_SPARSITY            a generated output is not dense
+ *   ERR_INPUT               an input is non-finite or out of range: safe torque output
+ *   ERR_OUTPUT              the law's output is non-finite: safe torque output
+ *   ERR_LAYOUT              a law's inputs or outputs differ from the header's layout */
+#define CTL_STATUS_ENUM_ITEM(name, value, text) CTL_##name = value,
+typedef enum { FBM_STATUSES(CTL_STATUS_ENUM_ITEM) CTL_ERR_FIRST = FBM_STATUS_ERROR_FIRST } ctl_status_t;
+#undef CTL_STATUS_ENUM_ITEM
 
-/* The modes, numbered as the generated laws (FBM_MODE_*, codegen/contract.py). */
-typedef enum {
-    CTL_MODE_VS = FBM_MODE_VS,          /* vibration suppression (eqs. 12, 19, 21) */
-    CTL_MODE_VS_OFF = FBM_MODE_VS_OFF,  /* the null-space term removed (eq. 26, beta = 0) */
-    CTL_MODE_MC = FBM_MODE_MC           /* momentum conservation (eqs. 13, 16, 38) */
-} ctl_mode_t;
+/* The modes, numbered as the generated laws (FBM_MODES, codegen/contract.py): CTL_MODE_VS
+ * (vibration suppression, eqs. 12, 19, 21), CTL_MODE_VS_OFF (the null-space term removed,
+ * eq. 26 with beta = 0), CTL_MODE_MC (momentum conservation, eqs. 13, 16, 38). */
+#define CTL_MODE_ITEM(mode, term, name) CTL_MODE_##mode = FBM_MODE_##mode,
+typedef enum { FBM_MODES(CTL_MODE_ITEM) CTL_MODE_COUNT = FBM_N_MODES } ctl_mode_t;
+#undef CTL_MODE_ITEM
 
-/* When the VS law's self-motion damping K_L acts (FBM_DAMPING_*, codegen/contract.py). */
-typedef enum {
-    CTL_DAMP_NEVER = FBM_DAMPING_NEVER,
-    CTL_DAMP_AFTER_EXIT = FBM_DAMPING_AFTER_EXIT, /* from the first neighbourhood exit on */
-    CTL_DAMP_ALWAYS = FBM_DAMPING_ALWAYS
-} ctl_damping_t;
+#define CTL_CHOICE_ITEM(prefix, name) prefix##name,
+#define CTL_DAMP_ITEM(name, text) CTL_CHOICE_ITEM(CTL_DAMP_, name)
+#define CTL_ENTER_ITEM(name, text) CTL_CHOICE_ITEM(CTL_ENTER_, name)
+#define CTL_EXIT_ITEM(name, text) CTL_CHOICE_ITEM(CTL_EXIT_, name)
 
-/* How the neighbourhood of the dynamic singularity is entered and left. */
-typedef enum {
-    CTL_ENTER_NEVER = 0,         /* stay in VS for the whole run */
-    CTL_ENTER_BASE_ACCEL = 1,    /* |vdot_b| >= a_max (the paper's planar t_in) */
-    CTL_ENTER_DET_BELOW = 2,     /* |det A| <= d_max */
-    CTL_ENTER_TIME = 3,          /* t >= t_in */
-    CTL_ENTER_MARGIN_BELOW = 4   /* reaction margin <= margin_in (dimensionless, ours) */
-} ctl_enter_t;
+/* When the VS law's self-motion damping K_L acts (FBM_DAMPING, codegen/contract.py): NEVER,
+ * AFTER_EXIT (from the first neighbourhood exit on), ALWAYS. */
+typedef enum { FBM_DAMPING(CTL_DAMP_ITEM) CTL_DAMP_COUNT } ctl_damping_t;
 
-typedef enum {
-    CTL_EXIT_NEVER = 0,
-    CTL_EXIT_DET_ABOVE = 1,      /* |det A| >= d_max, once |det A| has been below d_max inside */
-    CTL_EXIT_TIME = 2,           /* t >= t_out */
-    CTL_EXIT_MARGIN_ABOVE = 3    /* margin >= margin_out, once it has been <= margin_in inside */
-} ctl_exit_t;
+/* How the neighbourhood of the dynamic singularity is entered (FBM_ENTER, codegen/contract.py):
+ *   NEVER         stay in VS for the whole run
+ *   BASE_ACCEL    |vdot_b| >= a_max (the paper's planar t_in)
+ *   DET_BELOW     |det A| <= d_max
+ *   TIME          t >= t_in
+ *   MARGIN_BELOW  reaction margin <= margin_in (dimensionless, ours) */
+typedef enum { FBM_ENTER(CTL_ENTER_ITEM) CTL_ENTER_COUNT } ctl_enter_t;
+
+/* How it is left (FBM_EXIT):
+ *   NEVER
+ *   DET_ABOVE     |det A| >= d_max, once |det A| has been below d_max inside
+ *   TIME          t >= t_out
+ *   MARGIN_ABOVE  margin >= margin_out, once it has been <= margin_in inside */
+typedef enum { FBM_EXIT(CTL_EXIT_ITEM) CTL_EXIT_COUNT } ctl_exit_t;
+#undef CTL_DAMP_ITEM
+#undef CTL_ENTER_ITEM
+#undef CTL_EXIT_ITEM
+#undef CTL_CHOICE_ITEM
 /* After an exit the neighbourhood may be entered again, up to max_entries times in all; the
  * MC momentum is sampled anew at every entry. */
 

@@ -76,14 +76,14 @@ ctl_status_t ctl_params_check(const ctl_params_t *params, const char **what)
         bad = "kmc must be finite numbers >= 0";
     } else if (!is_nonneg(p->kl)) {
         bad = "kl must be a finite number >= 0";
-    } else if (p->self_motion_damping < CTL_DAMP_NEVER || p->self_motion_damping > CTL_DAMP_ALWAYS) {
-        bad = "self_motion_damping must be never, after_exit or always";
-    } else if (p->inside_mode < CTL_MODE_VS || p->inside_mode > CTL_MODE_MC) {
-        bad = "inside_mode must be vs, vs_off or mc";
-    } else if (p->enter < CTL_ENTER_NEVER || p->enter > CTL_ENTER_MARGIN_BELOW) {
-        bad = "enter must be never, base_accel, det_below, time or margin_below";
-    } else if (p->exit < CTL_EXIT_NEVER || p->exit > CTL_EXIT_MARGIN_ABOVE) {
-        bad = "exit must be never, det_above, time or margin_above";
+    } else if (p->self_motion_damping < 0 || p->self_motion_damping >= (int)CTL_DAMP_COUNT) {
+        bad = "self_motion_damping must be a ctl_damping_t value (CTL_DAMP_*)";
+    } else if (p->inside_mode < 0 || p->inside_mode >= FBM_N_MODES) {
+        bad = "inside_mode must be a ctl_mode_t value (CTL_MODE_*)";
+    } else if (p->enter < 0 || p->enter >= (int)CTL_ENTER_COUNT) {
+        bad = "enter must be a ctl_enter_t value (CTL_ENTER_*)";
+    } else if (p->exit < 0 || p->exit >= (int)CTL_EXIT_COUNT) {
+        bad = "exit must be a ctl_exit_t value (CTL_EXIT_*)";
     } else if (!is_pos(p->a_max)) {
         bad = "a_max must be > 0";
     } else if (!is_pos(p->d_max)) {

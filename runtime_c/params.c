@@ -327,22 +327,25 @@ typedef struct {
     const char *expect;                /* what a value must be, for the messages */
 } key_def_t;
 
-static const enum_name_t MODE_NAMES[] = {
-    {"vs", CTL_MODE_VS}, {"vs_off", CTL_MODE_VS_OFF}, {"mc", CTL_MODE_MC}};
-static const enum_name_t ENTER_NAMES[] = {
-    {"never", CTL_ENTER_NEVER}, {"base_accel", CTL_ENTER_BASE_ACCEL},
-    {"det_below", CTL_ENTER_DET_BELOW}, {"time", CTL_ENTER_TIME},
-    {"margin_below", CTL_ENTER_MARGIN_BELOW}};
-static const enum_name_t EXIT_NAMES[] = {
-    {"never", CTL_EXIT_NEVER}, {"det_above", CTL_EXIT_DET_ABOVE}, {"time", CTL_EXIT_TIME},
-    {"margin_above", CTL_EXIT_MARGIN_ABOVE}};
-static const enum_name_t DAMPING_NAMES[] = {
-    {"never", CTL_DAMP_NEVER}, {"after_exit", CTL_DAMP_AFTER_EXIT}, {"always", CTL_DAMP_ALWAYS}};
+#define MODE_NAME_ITEM(mode, term, name) {name, FBM_MODE_##mode},
+static const enum_name_t MODE_NAMES[] = {FBM_MODES(MODE_NAME_ITEM)};
+#undef MODE_NAME_ITEM
+#define CHOICE_ITEM(prefix, name, text) {text, prefix##name},
+#define ENTER_ITEM(name, text) CHOICE_ITEM(CTL_ENTER_, name, text)
+#define EXIT_ITEM(name, text) CHOICE_ITEM(CTL_EXIT_, name, text)
+#define DAMP_ITEM(name, text) CHOICE_ITEM(CTL_DAMP_, name, text)
+static const enum_name_t ENTER_NAMES[] = {FBM_ENTER(ENTER_ITEM)};
+static const enum_name_t EXIT_NAMES[] = {FBM_EXIT(EXIT_ITEM)};
+static const enum_name_t DAMPING_NAMES[] = {FBM_DAMPING(DAMP_ITEM)};
+#undef CHOICE_ITEM
+#undef ENTER_ITEM
+#undef EXIT_ITEM
+#undef DAMP_ITEM
 
 #define NNAMES(a) (sizeof(a) / sizeof((a)[0]))
 #define REAL(nm, cnt, lk, l, hk, h, ex) {nm, T_REAL, cnt, lk, hk, l, h, 0, 0, NULL, 0u, ex}
 #define INT(nm, l, h, ex) {nm, T_INT, 1u, B_NONE, B_NONE, 0.0, 0.0, l, h, NULL, 0u, ex}
-#define ENUM(nm, tab, ex) {nm, T_ENUM, 1u, B_NONE, B_NONE, 0.0, 0.0, 0, 0, tab, NNAMES(tab), ex}
+#define ENUM(nm, tab) {nm, T_ENUM, 1u, B_NONE, B_NONE, 0.0, 0.0, 0, 0, tab, NNAMES(tab), NULL}
 
 static const key_def_t KEYS[] = {
     {"model", T_NAME, 1u, B_NONE, B_NONE, 0.0, 0.0, 0, 0, NULL, 0u, FBM_MODEL_NAME},
@@ -353,9 +356,9 @@ static const key_def_t KEYS[] = {
     REAL("kd", 6u, B_INCL, 0.0, B_NONE, 0.0, ">= 0"),
     REAL("kvs", (size_t)FBM_NB, B_INCL, 0.0, B_NONE, 0.0, ">= 0"),
     REAL("kmc", (size_t)FBM_NMOM, B_INCL, 0.0, B_NONE, 0.0, ">= 0"),
-    ENUM("inside_mode", MODE_NAMES, "one of vs, vs_off, mc"),
-    ENUM("enter", ENTER_NAMES, "one of never, base_accel, det_below, time, margin_below"),
-    ENUM("exit", EXIT_NAMES, "one of never, det_above, time, margin_above"),
+    ENUM("inside_mode", MODE_NAMES),
+    ENUM("enter", ENTER_NAMES),
+    ENUM("exit", EXIT_NAMES),
     REAL("a_max", 1u, B_EXCL, 0.0, B_NONE, 0.0, "> 0"),
     REAL("d_max", 1u, B_EXCL, 0.0, B_NONE, 0.0, "> 0"),
     REAL("t_in", 1u, B_INCL, 0.0, B_NONE, 0.0, ">= 0 s"),
@@ -371,7 +374,7 @@ static const key_def_t KEYS[] = {
          "with |x| < plant_max_deflection"), /* checked after all keys */
     INT("max_entries", 1, 1000000, "in [1, 1000000]"),
     REAL("kl", 1u, B_INCL, 0.0, B_NONE, 0.0, ">= 0 (1/s)"),
-    ENUM("self_motion_damping", DAMPING_NAMES, "one of never, after_exit, always"),
+    ENUM("self_motion_damping", DAMPING_NAMES),
     REAL("margin_in", 1u, B_EXCL, 0.0, B_INCL, 1.0, "in (0, 1]"),
     REAL("margin_out", 1u, B_EXCL, 0.0, B_INCL, 1.0, "in [margin_in, 1]"), /* checked after all keys */
 };
@@ -557,6 +560,22 @@ static void msg_value_ref(msg_t *m, const key_def_t *k, size_t index)
     }
 }
 
+/* What a value of k must be: its text, or for a choice "one of <every name>" from its table (the
+ * mode names come from the generated header, so the message follows the modes generated). */
+static void msg_expectation(msg_t *m, const key_def_t *k)
+{
+    size_t i;
+    if (k->type != T_ENUM) {
+        msg_str(m, k->expect);
+        return;
+    }
+    msg_str(m, "one of ");
+    for (i = 0u; i < k->n_names; ++i) {
+        msg_str(m, i ? ", " : "");
+        msg_str(m, k->names[i].name);
+    }
+}
+
 static void msg_count(msg_t *m, size_t line, const key_def_t *k, size_t got)
 {
     msg_line(m, line);
@@ -659,7 +678,7 @@ static int parse_value(msg_t *m, size_t line, key_id_t id, span_t value, sil_par
         msg_line(m, line);
         msg_str(m, k->name);
         msg_str(m, " must be ");
-        msg_str(m, k->expect);
+        msg_expectation(m, k);
         msg_str(m, "; got ");
         msg_quote(m, tok.p, tok.n);
         return -1;
@@ -856,7 +875,7 @@ static void msg_missing(msg_t *m, const key_def_t *k)
     } else {
         /* T_NAME, T_ENUM: the expectation says it all */
     }
-    msg_str(m, k->expect);
+    msg_expectation(m, k);
     msg_str(m, ")");
 }
 

@@ -108,3 +108,49 @@ def test_vs_adds_its_gain_to_the_base_damping():
     damping = model.base_damping[0] + params["kvs"][0]
     assert fit[0] == pytest.approx(m_eff, rel=0.01)
     assert fit[1] == pytest.approx(damping, rel=0.02), f"fitted damping {fit[1]:.3f}, eq. 23 gives {damping}"
+
+
+_INIT_ONLY = r"""
+#include <stdio.h>
+#include "ctl.h"
+int main(void)
+{
+    static const double q0[FBM_NV] = FBM_Q_REST;
+    ctl_params_t p;
+    ctl_params_default(&p);
+    printf("%d\n", (int)ctl_init(&p, q0));
+    return 0;
+}
+"""
+
+
+def _init_status(tmp_path, generated_c):
+    """``ctl_init``'s status for the runtime compiled against the shipped planar3 header and
+    linked with the generated C in ``generated_c``."""
+    from codegen.paths import REPO_ROOT
+
+    main = tmp_path / "init_only.c"
+    main.write_text(_INIT_ONLY)
+    exe = tmp_path / "init_only"
+    runtime = [str(REPO_ROOT / "runtime_c" / f) for f in ("ctl.c", "ctl_params.c", "genfn.c", "traj.c")]
+    subprocess.run(["cc", "-std=c99", "-O0", "-DFBM_MODEL_HEADER=\"planar3_model.h\"",
+                    f"-I{REPO_ROOT / 'generated' / 'planar3'}", f"-I{REPO_ROOT / 'runtime_c'}", str(main),
+                    *runtime, str(generated_c), "-o", str(exe), "-lm"], check=True, capture_output=True)
+    return int(subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout)
+
+
+def test_ctl_init_refuses_a_library_with_another_layout(tmp_path, monkeypatch):
+    # The header says the laws take the gains of codegen/contract.py; C generated for a layout
+    # with one gain more is linked against it: ctl_init must refuse it, not let the law read past
+    # the end of the runtime's gains. The shipped C under the same build is accepted (the control).
+    from codegen import contract
+    from codegen.contract import STATUSES
+    from codegen.emit.generate import generate
+    from codegen.paths import REPO_ROOT
+
+    status = {name: value for name, value, _ in STATUSES}
+    assert _init_status(tmp_path, REPO_ROOT / "generated" / "planar3" / "planar3.c") == status["OK"]
+    layout = contract.gain_layout
+    monkeypatch.setattr(contract, "gain_layout", lambda model: layout(model) + (("spare", 1),))
+    other = generate("planar3", destination=tmp_path / "other")
+    assert _init_status(tmp_path, other / "planar3.c") == status["ERR_LAYOUT"]

@@ -7,7 +7,7 @@ import dataclasses
 
 import numpy as np
 
-from ..contract import MODES
+from ..contract import MODES, STATUS_ERROR_FIRST
 
 #: Default number of points frozen along a run (more are added near the switchings and |det A|'s
 #: minimum).
@@ -59,7 +59,7 @@ def valid_rows(run):
     """Rows with the law's own outputs (status below the runtime's error codes) up to the end of
     the log (the log stops at a breakdown); the last row of a breakdown is left out."""
     status = run["status"].astype(int)
-    ok = status < 16
+    ok = status < STATUS_ERROR_FIRST
     last = len(status) - (1 if run.metrics.get("status") == "breakdown" else 0)
     ok[last:] = False
     return np.flatnonzero(ok)

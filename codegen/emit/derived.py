@@ -26,8 +26,20 @@ def cache_folder(name, code_digest):
     return CACHE_DIR / f"{name}-{code_digest.split(':')[-1][:16]}"
 
 
+#: Entries kept per model: the newest ones (a regeneration leaves the previous digest behind).
+KEEP = 3
+
+
+def _prune(folder):
+    name = folder.name.rsplit("-", 1)[0]
+    entries = sorted(folder.parent.glob(f"{name}-*"), key=lambda p: p.stat().st_mtime, reverse=True)
+    for old in [e for e in entries if e.is_dir() and not e.name.startswith(".")][KEEP:]:
+        shutil.rmtree(old, ignore_errors=True)
+
+
 def save_functions(functions, folder):
-    """Save ``{term: casadi.Function}`` into ``folder`` as a whole (written beside, then renamed)."""
+    """Save ``{term: casadi.Function}`` into ``folder`` as a whole (written beside, then renamed);
+    older entries of the same model beyond :data:`KEEP` are removed."""
     folder = Path(folder)
     if folder.is_dir():
         return
@@ -38,10 +50,11 @@ def save_functions(functions, folder):
             f.save(str(staging / f"{term}.casadi"))
         os.rename(staging, folder)
     except OSError:
-        if not folder.is_dir():
+        if not folder.is_dir():  # not a second writer that got there first
             raise
     finally:
         shutil.rmtree(staging, ignore_errors=True)
+    _prune(folder)
 
 
 def load_functions(folder):

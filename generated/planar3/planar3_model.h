@@ -148,8 +148,16 @@
 #define FBM_MODE_VS_OFF 1
 #define FBM_MODE_MC 2
 #define FBM_N_MODES 3
-#define FBM_DAMPING_NEVER 0
-#define FBM_DAMPING_AFTER_EXIT 1
-#define FBM_DAMPING_ALWAYS 2
+/* X(mode, law term, name) for every mode, in order */
+#define FBM_MODES(X) X(VS, ctrl_vs, "vs") X(VS_OFF, ctrl_vs_off, "vs_off") X(MC, ctrl_mc, "mc")
+/* X(name, value, text) for every status of the runtime */
+#define FBM_STATUSES(X) X(OK, 0, "ok") X(SATURATED, 1, "saturated") X(ERR_NULL, 16, "null pointer argument") X(ERR_NOT_INITIALISED, 17, "not initialised") X(ERR_ALREADY_INITIALISED, 18, "already initialised") X(ERR_PARAMS, 19, "invalid parameter table") X(ERR_WORK, 20, "work memory too small") X(ERR_SPARSITY, 21, "generated output not dense") X(ERR_INPUT, 22, "invalid input") X(ERR_OUTPUT, 23, "non-finite law output") X(ERR_LAYOUT, 24, "law interface differs from the generated header")
+#define FBM_STATUS_ERROR_FIRST 16
+/* X(name, text) for every choice of damping, numbered from 0 */
+#define FBM_DAMPING(X) X(NEVER, "never") X(AFTER_EXIT, "after_exit") X(ALWAYS, "always")
+/* X(name, text) for every choice of enter, numbered from 0 */
+#define FBM_ENTER(X) X(NEVER, "never") X(BASE_ACCEL, "base_accel") X(DET_BELOW, "det_below") X(TIME, "time") X(MARGIN_BELOW, "margin_below")
+/* X(name, text) for every choice of exit, numbered from 0 */
+#define FBM_EXIT(X) X(NEVER, "never") X(DET_ABOVE, "det_above") X(TIME, "time") X(MARGIN_ABOVE, "margin_above")
 
 #endif /* PLANAR3_MODEL_H */
