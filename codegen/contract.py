@@ -10,7 +10,7 @@ from __future__ import annotations
 
 #: The control modes, in the order of the runtime's ``ctl_mode_t`` and of the log's ``mode``
 #: column.
-MODES = ("vs", "vs_off", "mc")
+MODES = ("vs", "vs_off", "mc", "sr")
 
 #: The runtime's status codes (``ctl_status_t``): name, value, what it says. Values below
 #: :data:`STATUS_ERROR_FIRST` mean the outputs are the law's own.
@@ -61,10 +61,14 @@ REF = _offsets(REF_LAYOUT)
 
 def gain_layout(model):
     """The laws' ``gains`` input: ``K_p`` (6) and ``K_d`` (6) over the twist components ``[v; w]``
-    (rows outside the task are ignored), ``K_vs`` (k), ``K_mc`` (k_mom), all diagonal, and the
-    self-motion damping ``K_L`` (1, 1/s) of the VS law."""
+    (rows outside the task are ignored), ``K_vs`` (k), ``K_mc`` (k_mom), all diagonal, the
+    self-motion damping ``K_L`` (1, 1/s) of the VS and SR laws, and the SR law's damping rule:
+    the margin below which it damps its reaction and the largest damping, both in units of the
+    reaction margin (``sr_eps``, ``sr_lambda``; the runtime scales the scenario's values by the
+    margin at the start of the run), and the weight ``sr_h`` of eq. 21's ``Hdot_bm qdot`` in its
+    reaction (0 by default: docs/design.md)."""
     return (("kp", 6), ("kd", 6), ("kvs", model.k), ("kmc", model.control.momentum_rows(model.k)),
-            ("kl", 1))
+            ("kl", 1), ("sr_eps", 1), ("sr_lambda", 1), ("sr_h", 1))
 
 
 def gain_slices(model):

@@ -18,9 +18,9 @@ from .paths import model_dir
 
 _SCHEMA = {
     "": {"description", "motion", "gains", "neighbourhood", "limits", "initial"},
-    "motion": {"duration", "rest", "dt"},
-    "gains": {"kp", "kd", "kvs", "kmc", "kl"},
-    "neighbourhood": {"inside", "enter", "exit", "a_max", "d_max", "t_in", "t_out",
+    "motion": {"duration", "rest", "dt", "retime", "retime_margin", "retime_min_rate", "retime_time"},
+    "gains": {"kp", "kd", "kvs", "kmc", "kl", "sr_eps", "sr_lambda", "sr_h"},
+    "neighbourhood": {"outside", "inside", "enter", "exit", "a_max", "d_max", "t_in", "t_out",
                       "reparameterize", "replan", "max_entries", "self_motion_damping",
                       "margin_in", "margin_out"},
     "limits": {"max_deflection", "max_rate", "max_hold_steps", "plant_max_deflection",
@@ -48,16 +48,18 @@ class Scenario:
         """``<model>/<name>``."""
         return f"{self.model.name}/{self.name}"
 
-    def law_gains(self, exited=False):
+    def law_gains(self, exited=False, start_margin=1.0):
         """The control laws' ``gains`` input as the runtime packs it
         (:func:`codegen.contract.gain_layout`): ``K_p``, ``K_d`` over the six twist components,
-        ``K_vs``, ``K_mc``, and ``K_L``, which is ``kl`` where the self-motion damping acts
+        ``K_vs``, ``K_mc``; ``K_L``, which is ``kl`` where the self-motion damping acts
         (``always``, or ``after_exit`` once the neighbourhood has been left: ``exited``) and 0
-        elsewhere."""
+        elsewhere; the SR law's ``sr_eps`` and ``sr_lambda`` times the reaction margin at the
+        start of the run (``start_margin``: what ``ctl_init`` finds at the initial posture)."""
         p = self.params
         on = p["self_motion_damping"] == "always" or (p["self_motion_damping"] == "after_exit" and exited)
         return pack_gains(self.model, kp=p["kp"], kd=p["kd"], kvs=p["kvs"], kmc=p["kmc"],
-                          kl=p["kl"] if on else 0.0)
+                          kl=p["kl"] if on else 0.0, sr_eps=p["sr_eps"] * start_margin,
+                          sr_lambda=p["sr_lambda"] * start_margin, sr_h=p["sr_h"])
 
 
 def scenario_path(ref):
@@ -179,6 +181,7 @@ def load_scenario(ref):
         "kvs": _nonneg(_list(ga, "gains", "kvs", k), "kvs"),
         "kmc": _nonneg(_list(ga, "gains", "kmc", k_mom), "kmc"),
         "inside_mode": _choice(nb, "neighbourhood", "inside", MODES),
+        "outside_mode": _choice(nb, "neighbourhood", "outside", MODES),
         "enter": _choice(nb, "neighbourhood", "enter", ENTER_TRIGGERS),
         "exit": _choice(nb, "neighbourhood", "exit", EXIT_TRIGGERS),
         "a_max": _number(nb, "neighbourhood", "a_max", 0.0, strict_low=True),
@@ -198,6 +201,13 @@ def load_scenario(ref):
         "self_motion_damping": _choice(nb, "neighbourhood", "self_motion_damping", SELF_MOTION_DAMPING),
         "margin_in": _number(nb, "neighbourhood", "margin_in", 0.0, 1.0, strict_low=True),
         "margin_out": _number(nb, "neighbourhood", "margin_out", 0.0, 1.0, strict_low=True),
+        "sr_eps": _number(ga, "gains", "sr_eps", 0.0),
+        "sr_lambda": _number(ga, "gains", "sr_lambda", 0.0),
+        "sr_h": _number(ga, "gains", "sr_h", 0.0, 1.0),
+        "retime": _flag(mo, "motion", "retime"),
+        "retime_margin": _number(mo, "motion", "retime_margin", 0.0, strict_low=True),
+        "retime_min_rate": _number(mo, "motion", "retime_min_rate", 0.0, 1.0, strict_low=True),
+        "retime_time": _number(mo, "motion", "retime_time", 0.0, strict_low=True),
     }
     _check_consistency(model, params)
     description = doc["description"]
@@ -218,6 +228,9 @@ def _check_consistency(model, p):
     if p["margin_out"] < p["margin_in"]:
         raise ParameterError(f"[neighbourhood] needs margin_in <= margin_out, got {p['margin_in']} "
                              f"and {p['margin_out']}")
+    if p["retime"] and p["enter"] != "never":
+        raise ParameterError("[motion].retime needs [neighbourhood].enter = 'never': it is the "
+                             "switching-free path-timing slack")
     if p["reparameterize"] and p["inside_mode"] != "mc":
         raise ParameterError("[neighbourhood].reparameterize needs inside = 'mc'")
     if p["reparameterize"]:

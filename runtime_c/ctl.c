@@ -36,6 +36,8 @@ typedef struct {
     int mode;
     int entered, inside, armed, entries;
     double t_in, t_out, last_t, s_prev;
+    double start_margin;     /* the reaction margin at the start (ctl_init) */
+    double vtime, rate, rate_dot, vtime_t; /* retime: virtual time, its rate, when last advanced */
     double mom_hold[FBM_NMOM];
     double tau_good[FBM_NA];
     int hold_count;
@@ -47,6 +49,9 @@ typedef struct {
 } ctl_state_t;
 
 static ctl_state_t g_ctl;
+
+static int evaluate_law(const double q[FBM_NV], const double v[FBM_NV],
+                        const double vdot_b_meas[FBM_NB], law_out_t *out);
 
 static int all_finite(const double *x, int n)
 {
@@ -94,6 +99,7 @@ static void pack_gains(const ctl_params_t *p, double gains[FBM_NGAIN])
         gains[FBM_GAIN_KMC + i] = p->kmc[i];
     }
     gains[FBM_GAIN_KL] = p->self_motion_damping == CTL_DAMP_ALWAYS ? p->kl : 0.0;
+    gains[FBM_GAIN_SR_H] = p->sr_h; /* sr_eps and sr_lambda: scale_by_start_margin */
 }
 
 static int tip_pose(const double q[FBM_NV], double p[3], double R[9])
@@ -106,22 +112,14 @@ static int tip_pose(const double q[FBM_NV], double p[3], double R[9])
     return genfn_call(&TIP, &g_ctl.work, in, 1, out, 2);
 }
 
-ctl_status_t ctl_init(const ctl_params_t *params, const double q0[FBM_NV])
+/* Every generated function the controller calls fits the work arrays, has dense outputs and,
+ * for the laws, the input and output layout of the header. */
+static ctl_status_t check_generated(void)
 {
-    double p0[3], R0[9];
+    static const int in_sizes[FBM_LAW_N_IN] = FBM_LAW_IN_SIZES;
+    static const int out_sizes[FBM_LAW_N_OUT] = FBM_LAW_OUT_SIZES;
     int i;
-    if (params == NULL || q0 == NULL) {
-        return CTL_ERR_NULL;
-    }
-    if (g_ctl.initialised) {
-        return CTL_ERR_ALREADY_INITIALISED;
-    }
-    if (ctl_params_check(params, NULL) != CTL_OK || !all_finite(q0, FBM_NV)) {
-        return CTL_ERR_PARAMS;
-    }
     for (i = 0; i < FBM_N_MODES; ++i) {
-        static const int in_sizes[FBM_LAW_N_IN] = FBM_LAW_IN_SIZES;
-        static const int out_sizes[FBM_LAW_N_OUT] = FBM_LAW_OUT_SIZES;
         genfn_status_t st = genfn_check(&LAWS[i]);
         if (st != GENFN_OK) {
             return st == GENFN_ERR_WORK ? CTL_ERR_WORK : CTL_ERR_SPARSITY;
@@ -130,21 +128,21 @@ ctl_status_t ctl_init(const ctl_params_t *params, const double q0[FBM_NV])
             return CTL_ERR_LAYOUT;
         }
     }
-    if (genfn_check(&TIP) != GENFN_OK) {
-        return CTL_ERR_WORK;
-    }
-    if (tip_pose(q0, p0, R0) != 0 || !all_finite(p0, 3) || !all_finite(R0, 9)) {
-        return CTL_ERR_PARAMS;
-    }
-    g_ctl.params = *params;
-    pack_gains(params, g_ctl.gains);
-    traj_init(&g_ctl.traj, p0, R0, PATH_DIRECTION, FBM_PATH_LENGTH, params->duration);
-    g_ctl.mode = CTL_MODE_VS;
+    return genfn_check(&TIP) == GENFN_OK ? CTL_OK : CTL_ERR_WORK;
+}
+
+/* The state of a new run: the first mode, no entry yet, nothing held, no output reported. */
+static void reset_run(void)
+{
+    int i;
+    g_ctl.mode = g_ctl.params.outside_mode;
     g_ctl.entered = g_ctl.inside = g_ctl.armed = g_ctl.entries = 0;
     g_ctl.t_in = g_ctl.t_out = -1.0;
     g_ctl.last_t = 0.0;
     g_ctl.s_prev = 0.0;
     g_ctl.s = 0.0;
+    g_ctl.vtime = g_ctl.vtime_t = g_ctl.rate_dot = 0.0;
+    g_ctl.rate = 1.0;
     g_ctl.hold_count = 0;
     for (i = 0; i < FBM_NA; ++i) {
         g_ctl.tau_good[i] = 0.0;
@@ -157,6 +155,51 @@ ctl_status_t ctl_init(const ctl_params_t *params, const double q0[FBM_NV])
     g_ctl.health.flags = 0u;
     g_ctl.health.steps = g_ctl.health.input_faults = g_ctl.health.output_faults = 0ul;
     g_ctl.health.saturations = g_ctl.health.mode_switches = 0ul;
+}
+
+/* The SR law's damping rule is given relative to the reaction margin at the start (a model's
+ * margins differ by orders of magnitude): evaluate the first mode's law at rest at q0 and scale
+ * sr_eps and sr_lambda by its margin. 0 if the margin there is not a positive number. */
+static int scale_by_start_margin(const double q0[FBM_NV])
+{
+    static const double rest[FBM_NV] = {0.0};
+    law_out_t out;
+    if (!evaluate_law(q0, rest, NULL, &out) || !(out.margin > 0.0)) {
+        return 0;
+    }
+    g_ctl.start_margin = out.margin;
+    g_ctl.gains[FBM_GAIN_SR_EPS] = g_ctl.params.sr_eps * out.margin;
+    g_ctl.gains[FBM_GAIN_SR_LAMBDA] = g_ctl.params.sr_lambda * out.margin;
+    return 1;
+}
+
+ctl_status_t ctl_init(const ctl_params_t *params, const double q0[FBM_NV])
+{
+    double p0[3], R0[9];
+    ctl_status_t st;
+    if (params == NULL || q0 == NULL) {
+        return CTL_ERR_NULL;
+    }
+    if (g_ctl.initialised) {
+        return CTL_ERR_ALREADY_INITIALISED;
+    }
+    if (ctl_params_check(params, NULL) != CTL_OK || !all_finite(q0, FBM_NV)) {
+        return CTL_ERR_PARAMS;
+    }
+    st = check_generated();
+    if (st != CTL_OK) {
+        return st;
+    }
+    if (tip_pose(q0, p0, R0) != 0 || !all_finite(p0, 3) || !all_finite(R0, 9)) {
+        return CTL_ERR_PARAMS;
+    }
+    g_ctl.params = *params;
+    pack_gains(params, g_ctl.gains);
+    traj_init(&g_ctl.traj, p0, R0, PATH_DIRECTION, FBM_PATH_LENGTH, params->duration);
+    reset_run();
+    if (!scale_by_start_margin(q0)) {
+        return CTL_ERR_PARAMS;
+    }
     g_ctl.initialised = 1;
     return CTL_OK;
 }
@@ -202,6 +245,41 @@ static int inputs_valid(const double q[FBM_NV], const double v[FBM_NV],
     return 1;
 }
 
+/* The path-timing slack (retime): the time law runs on a virtual time vtime whose rate r lags,
+ * with time constant retime_time, behind r* = r_min + (1 - r_min) min(margin / margin_r, 1)
+ * (margin_r = retime_margin times the margin at the start, the margin that of the last step's
+ * law). Advance vtime and r to time t and set r' for the next interval. */
+static void advance_virtual_time(double t)
+{
+    const ctl_params_t *p = &g_ctl.params;
+    const double h = t - g_ctl.vtime_t;
+    const double margin_r = p->retime_margin * g_ctl.start_margin;
+    double target = 1.0;
+    g_ctl.vtime += g_ctl.rate * h;
+    g_ctl.rate += g_ctl.rate_dot * h;
+    g_ctl.rate = g_ctl.rate < p->retime_min_rate ? p->retime_min_rate : (g_ctl.rate > 1.0 ? 1.0 : g_ctl.rate);
+    g_ctl.vtime_t = t;
+    if (isfinite(g_ctl.last.margin) && g_ctl.last.margin < margin_r) {
+        target = p->retime_min_rate + (1.0 - p->retime_min_rate) * (g_ctl.last.margin / margin_r);
+    }
+    g_ctl.rate_dot = (target - g_ctl.rate) / p->retime_time;
+}
+
+/* The time law at t: s and its time derivatives, on the virtual time when retiming
+ * (d/dt s(vtime) = s' r, d2/dt2 = s'' r^2 + s' r'). */
+static void time_law(double t, double *s, double *sdot, double *sddot)
+{
+    double ds, dds;
+    if (!g_ctl.params.retime) {
+        traj_time_law(&g_ctl.traj, t, s, sdot, sddot);
+        return;
+    }
+    advance_virtual_time(t);
+    traj_time_law(&g_ctl.traj, g_ctl.vtime, s, &ds, &dds);
+    *sdot = ds * g_ctl.rate;
+    *sddot = dds * g_ctl.rate * g_ctl.rate + ds * g_ctl.rate_dot;
+}
+
 /* The reference of this step: the time law, or the tip's projection during a re-parameterised
  * MC (eq. 31). The projection has sdot = sddot = 0: exact for the task rows orthogonal to the
  * path, which are the only ones MC tracks when it re-parameterises. */
@@ -215,7 +293,7 @@ static int compute_reference(double t, const double q[FBM_NV])
         }
         s = traj_project(&g_ctl.traj, p);
     } else {
-        traj_time_law(&g_ctl.traj, t, &s, &sdot, &sddot);
+        time_law(t, &s, &sdot, &sddot);
     }
     g_ctl.s = s;
     traj_reference(&g_ctl.traj, s, sdot, sddot, g_ctl.ref);
@@ -382,7 +460,7 @@ static void supervise(double t, const law_out_t *out)
             if (p->replan) {
                 replan_after_exit(t);
             }
-            g_ctl.mode = CTL_MODE_VS;
+            g_ctl.mode = p->outside_mode;
             if (p->self_motion_damping == CTL_DAMP_AFTER_EXIT) {
                 g_ctl.gains[FBM_GAIN_KL] = p->kl; /* from the first exit on */
             }

@@ -82,6 +82,16 @@ typedef struct {
     double kmc[FBM_NMOM];        /* MC gain K_mc (1/s), >= 0 */
     double kl;                   /* VS self-motion damping K_L (1/s), >= 0 */
     int self_motion_damping;     /* ctl_damping_t: when K_L acts */
+    double sr_eps, sr_lambda;    /* SR law's damping rule, in units of the reaction margin at the
+                                    start (ctl_init scales them by it), >= 0 */
+    double sr_h;                 /* weight of Hdot_bm qdot in the SR law's reaction, [0, 1] */
+    int retime;                  /* 0/1: the time law runs on a virtual time whose rate falls where
+                                    the reaction margin is low (ours; needs enter = never) */
+    double retime_margin;        /* the margin below which the rate falls, times the margin at the
+                                    start, > 0 */
+    double retime_min_rate;      /* the rate where the margin vanishes, (0, 1] */
+    double retime_time;          /* s, time constant of the rate's first-order lag, > 0 */
+    int outside_mode;            /* ctl_mode_t outside the neighbourhood (the run starts in it) */
     int inside_mode;             /* ctl_mode_t used inside the neighbourhood */
     int enter;                   /* ctl_enter_t */
     int exit;                    /* ctl_exit_t */
@@ -131,7 +141,8 @@ void ctl_params_default(ctl_params_t *params);
 ctl_status_t ctl_params_check(const ctl_params_t *params, const char **what);
 
 /* Validate params, check the generated functions' work sizes, sparsity and the laws' input and
- * output layout (FBM_LAW_*), and latch the start of the path from the initial configuration.
+ * output layout (FBM_LAW_*), and latch the start of the path and the reaction margin there from
+ * the initial configuration (CTL_ERR_PARAMS if the law cannot be evaluated there).
  * \param[in] params   the parameter table (copied)
  * \param[in] q0       initial configuration q_all (dim FBM_NV) */
 ctl_status_t ctl_init(const ctl_params_t *params, const double q0[FBM_NV]);

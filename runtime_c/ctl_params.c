@@ -24,7 +24,15 @@ void ctl_params_default(ctl_params_t *params)
     }
     params->kl = 0.0;
     params->self_motion_damping = CTL_DAMP_NEVER;
+    params->outside_mode = CTL_MODE_VS;
     params->inside_mode = CTL_MODE_VS_OFF;
+    params->sr_eps = 0.0;
+    params->sr_lambda = 0.0;
+    params->sr_h = 0.0;
+    params->retime = 0;
+    params->retime_margin = 1.0;
+    params->retime_min_rate = 1.0;
+    params->retime_time = 0.1;
     params->enter = CTL_ENTER_NEVER;
     params->exit = CTL_EXIT_NEVER;
     params->a_max = 1.0;
@@ -78,8 +86,20 @@ ctl_status_t ctl_params_check(const ctl_params_t *params, const char **what)
         bad = "kl must be a finite number >= 0";
     } else if (p->self_motion_damping < 0 || p->self_motion_damping >= (int)CTL_DAMP_COUNT) {
         bad = "self_motion_damping must be a ctl_damping_t value (CTL_DAMP_*)";
-    } else if (p->inside_mode < 0 || p->inside_mode >= FBM_N_MODES) {
-        bad = "inside_mode must be a ctl_mode_t value (CTL_MODE_*)";
+    } else if (p->inside_mode < 0 || p->inside_mode >= FBM_N_MODES || p->outside_mode < 0 ||
+               p->outside_mode >= FBM_N_MODES) {
+        bad = "inside_mode and outside_mode must be ctl_mode_t values (CTL_MODE_*)";
+    } else if (!is_nonneg(p->sr_eps) || !is_nonneg(p->sr_lambda)) {
+        bad = "sr_eps and sr_lambda must be finite numbers >= 0";
+    } else if (!(is_nonneg(p->sr_h) && p->sr_h <= 1.0)) {
+        bad = "sr_h must be in [0, 1]";
+    } else if (p->retime != 0 && p->retime != 1) {
+        bad = "retime must be 0 or 1";
+    } else if (p->retime == 1 && p->enter != CTL_ENTER_NEVER) {
+        bad = "retime needs enter = never (it is the switching-free path-timing slack)";
+    } else if (!is_pos(p->retime_margin) || !is_pos(p->retime_time) ||
+               !(is_pos(p->retime_min_rate) && p->retime_min_rate <= 1.0)) {
+        bad = "retime_margin and retime_time must be > 0, retime_min_rate in (0, 1]";
     } else if (p->enter < 0 || p->enter >= (int)CTL_ENTER_COUNT) {
         bad = "enter must be a ctl_enter_t value (CTL_ENTER_*)";
     } else if (p->exit < 0 || p->exit >= (int)CTL_EXIT_COUNT) {

@@ -302,7 +302,8 @@ typedef enum {
     K_EXIT, K_A_MAX, K_D_MAX, K_T_IN, K_T_OUT, K_REPARAMETERIZE, K_REPLAN, K_MAX_DEFLECTION,
     K_MAX_RATE, K_MAX_HOLD_STEPS, K_PLANT_MAX_DEFLECTION, K_PLANT_MAX_RATE,
     K_INITIAL_DEFLECTION, K_MAX_ENTRIES, K_KL, K_SELF_MOTION_DAMPING, K_MARGIN_IN,
-    K_MARGIN_OUT, K_COUNT
+    K_MARGIN_OUT, K_OUTSIDE_MODE, K_SR_EPS, K_SR_LAMBDA, K_SR_H, K_RETIME,
+    K_RETIME_MARGIN, K_RETIME_MIN_RATE, K_RETIME_TIME, K_COUNT
 } key_id_t;
 
 typedef enum { T_NAME, T_REAL, T_INT, T_ENUM } key_type_t;
@@ -377,6 +378,14 @@ static const key_def_t KEYS[] = {
     ENUM("self_motion_damping", DAMPING_NAMES),
     REAL("margin_in", 1u, B_EXCL, 0.0, B_INCL, 1.0, "in (0, 1]"),
     REAL("margin_out", 1u, B_EXCL, 0.0, B_INCL, 1.0, "in [margin_in, 1]"), /* checked after all keys */
+    ENUM("outside_mode", MODE_NAMES),
+    REAL("sr_eps", 1u, B_INCL, 0.0, B_NONE, 0.0, ">= 0 (times the margin at the start)"),
+    REAL("sr_lambda", 1u, B_INCL, 0.0, B_NONE, 0.0, ">= 0 (times the margin at the start)"),
+    REAL("sr_h", 1u, B_INCL, 0.0, B_INCL, 1.0, "in [0, 1]"),
+    INT("retime", 0, 1, "0 or 1"),
+    REAL("retime_margin", 1u, B_EXCL, 0.0, B_NONE, 0.0, "> 0 (times the margin at the start)"),
+    REAL("retime_min_rate", 1u, B_EXCL, 0.0, B_INCL, 1.0, "in (0, 1]"),
+    REAL("retime_time", 1u, B_EXCL, 0.0, B_NONE, 0.0, "> 0 s"),
 };
 
 #undef REAL
@@ -403,6 +412,12 @@ static double *real_target(sil_params_t *p, key_id_t id)
     case K_KL: return &p->ctl.kl;
     case K_MARGIN_IN: return &p->ctl.margin_in;
     case K_MARGIN_OUT: return &p->ctl.margin_out;
+    case K_SR_EPS: return &p->ctl.sr_eps;
+    case K_SR_LAMBDA: return &p->ctl.sr_lambda;
+    case K_SR_H: return &p->ctl.sr_h;
+    case K_RETIME_MARGIN: return &p->ctl.retime_margin;
+    case K_RETIME_MIN_RATE: return &p->ctl.retime_min_rate;
+    case K_RETIME_TIME: return &p->ctl.retime_time;
     case K_A_MAX: return &p->ctl.a_max;
     case K_D_MAX: return &p->ctl.d_max;
     case K_T_IN: return &p->ctl.t_in;
@@ -427,6 +442,8 @@ static int *int_target(sil_params_t *p, key_id_t id)
     case K_MAX_HOLD_STEPS: return &p->ctl.max_hold_steps;
     case K_MAX_ENTRIES: return &p->ctl.max_entries;
     case K_SELF_MOTION_DAMPING: return &p->ctl.self_motion_damping;
+    case K_OUTSIDE_MODE: return &p->ctl.outside_mode;
+    case K_RETIME: return &p->ctl.retime;
     default: return NULL;
     }
 }

@@ -11,7 +11,7 @@
  *   kd                    6 numbers >= 0 (1/s)
  *   kvs                   FBM_NB numbers >= 0
  *   kmc                   FBM_NMOM numbers >= 0
- *   inside_mode           vs | vs_off | mc
+ *   inside_mode           a mode of FBM_MODES: vs | vs_off | mc | sr
  *   enter                 never | base_accel | det_below | time | margin_below
  *   exit                  never | det_above | time | margin_above
  *   a_max                 > 0
@@ -31,6 +31,14 @@
  *   self_motion_damping   never | after_exit | always: when K_L acts
  *   margin_in             in (0, 1], the reaction margin that enters the neighbourhood
  *   margin_out            in [margin_in, 1], the reaction margin that leaves it
+ *   outside_mode          a mode (as inside_mode): the law outside the neighbourhood
+ *   sr_eps                >= 0, the SR law's damping threshold, times the margin at the start
+ *   sr_lambda             >= 0, the SR law's largest damping, times the margin at the start
+ *   sr_h                  in [0, 1], the weight of Hdot_bm qdot in the SR law's reaction
+ *   retime                0 | 1, the path-timing slack (needs enter = never)
+ *   retime_margin         > 0, the margin below which the path slows, times the margin at the start
+ *   retime_min_rate       in (0, 1], the path's rate where the margin vanishes
+ *   retime_time           > 0 s, the time constant of the rate's lag
  *
  * Details of the syntax (as implemented by params.c):
  *   - Keys are case-sensitive and may appear in any order. Spaces and tabs around the key, the

@@ -75,7 +75,8 @@ def random_control_inputs(model, count=N_STATES, seed=1):
         mom_hold = rng.normal(0, 0.1, sizes["mom_hold"])
         gains = pack_gains(model, kp=rng.uniform(1e2, 2e4, 6), kd=rng.uniform(10, 200, 6),
                            kvs=rng.uniform(0, 20, model.k), kmc=rng.uniform(10, 200, sizes["mom_hold"]),
-                           kl=rng.uniform(0.5, 5))
+                           kl=rng.uniform(0.5, 5), sr_eps=10 ** rng.uniform(-4, 0), sr_lambda=10 ** rng.uniform(-4, 0),
+                           sr_h=rng.uniform(0, 1))
         vdot_b_meas = rng.normal(0, 0.1, model.k)
         out.append({"q_all": q, "v_all": v, "ref": ref, "mom_hold": mom_hold, "gains": gains,
                     "vdot_b_meas": vdot_b_meas})

@@ -72,7 +72,7 @@ def _tip_acceleration(model, symbolic, reference, q, v, vdot):
     return np.concatenate([R_b.T @ a[:3], R_b.T @ a[3:]])[list(model.task_rows)]
 
 
-@pytest.mark.parametrize("mode", ["vs", "vs_off"])
+@pytest.mark.parametrize("mode", ["vs", "vs_off", "sr"])
 def test_tip_acceleration_equals_the_resolved_acceleration(model, symbolic, reference, mode):
     # Outside the neighbourhood the tip obeys eq. 18: its acceleration is Vdot_r exactly.
     if model.control.base_acceleration != "model":
@@ -136,3 +136,44 @@ def test_mc_commands_the_momentum_rate(model, symbolic, reference):
         rate = H_mom @ out["qddot_r"] + reference.momentum_map_dot_qdot(q, v)
         expected = inputs["gains"][gain_slices(model)["kmc"]] * (inputs["mom_hold"] - out["momentum"])
         assert_rel(rate, expected, 1e-8, "momentum rate")
+
+
+def test_sr_without_damping_is_the_printed_vs(model, symbolic):
+    # The switching-free law with no damping of its reaction (sr_eps = 0), eq. 21's Hdot_bm qdot
+    # kept (sr_h = 1) and no self-motion damping is the VS law of eqs. 19, 21: the same qddot_r
+    # wherever A is square (B = H_bm Q_2 invertible; a minimum-norm B^+ is another convention)
+    if model.control.zeta == "eq37" or model.m + model.k != model.n:
+        pytest.skip("only eq. 21 with a square A has the same null-space term")
+    g = gain_slices(model)
+    for inputs in random_control_inputs(model, 16, seed=3):
+        gains = inputs["gains"].copy()
+        gains[g["sr_eps"]], gains[g["sr_h"]], gains[g["kl"]] = 0.0, 1.0, 0.0
+        args = dict(inputs, gains=gains)
+        sr, vs = _call(symbolic["ctrl_sr"], args), _call(symbolic["ctrl_vs"], args)
+        assert_rel(sr["qddot_r"], vs["qddot_r"], 1e-9, "SR without damping vs VS")
+
+
+def test_sr_reaction_is_the_damped_least_squares_solution(model, symbolic, reference):
+    # Where A is square, H_bm P_Je qddot_r = B B^# w - K_L B (I - B^# B) u with the damped inverse
+    # of the margin rule; checked here from its normal equations: (B^T B + lambda^2) z = B^T w
+    # for the reaction part (K_L = 0), z = Q_2^T qddot_r - (the tip's share, J_e^+ rhs, which
+    # P_Je removes)
+    if model.m + model.k != model.n:
+        pytest.skip("A is not square")
+    g, k = gain_slices(model), model.k
+    for inputs in random_control_inputs(model, 16, seed=4):
+        q, v = inputs["q_all"], inputs["v_all"]
+        gains = inputs["gains"].copy()
+        gains[g["kl"]] = 0.0
+        out = _call(symbolic["ctrl_sr"], dict(inputs, gains=gains))
+        J = np.array(symbolic["Je"](q))
+        P = np.eye(model.n) - np.linalg.pinv(J) @ J
+        H = np.array(symbolic["Hbm"](q))
+        B = H @ P
+        margin = float(symbolic["measures"](q)[4])
+        eps, lam = gains[g["sr_eps"]][0], gains[g["sr_lambda"]][0]
+        x = margin / eps
+        lam2 = (lam * np.linalg.norm(H)) ** 2 * ((1 - x * x) ** 2 if x < 1 else 0.0)
+        w = gains[g["kvs"]] * v[:k] - gains[g["sr_h"]] * np.array(symbolic["Hbmdot_qdot"](q, v)).ravel()
+        z = P @ out["qddot_r"]
+        assert_rel((B.T @ B + lam2 * P) @ z, B.T @ w, 1e-8, "normal equations of the damped reaction")

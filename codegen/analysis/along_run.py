@@ -328,8 +328,10 @@ def analyze(ref, out_dir=OUT_DIR, *, log_dir=None, points=DEFAULT_POINTS, bode_t
     pts = Points(run)
     k_l = gain_slices(model)["kl"]
 
+    start = scenario.law_gains(start_margin=float(run["margin"][0]))  # the margin ctl_init latched
+
     def gains(row):  # the scenario's gains with the K_L the runtime gave the law at that row
-        g = scenario.law_gains()
+        g = start.copy()
         g[k_l] = pts.kl[row]
         return g
 

@@ -8,7 +8,8 @@ import numpy as np
 
 from ..contract import MODES
 
-_MODE_STYLE = {"vs": {"color": "tab:blue"}, "vs_off": {"color": "tab:orange"}, "mc": {"color": "tab:green"}}
+_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:purple", "tab:brown", "tab:pink")
+_MODE_STYLE = {mode: {"color": _COLOURS[i % len(_COLOURS)]} for i, mode in enumerate(MODES)}
 _GROUP_MARKER = {"base": "o", "tip": "^", "self": "s"}
 
 
@@ -41,7 +42,7 @@ def pole_migration(result, stem):
     plt = _plt()
     points = result["points"]
     times = np.array([p["t"] for p in points])
-    fig, axes = plt.subplots(1, 3, figsize=(15, 5.5), sharey=True)
+    fig, axes = plt.subplots(1, len(MODES), figsize=(5 * len(MODES), 5.5), sharey=True)
     base_re = [abs(b["re"]) for p in points for m in MODES for b in p["modes"][m]["base"] if b["re"] != 0]
     linthresh = float(10.0 ** np.clip(np.floor(np.log10(np.median(base_re))), -3, 1)) if base_re else 1.0
     norm = plt.Normalize(times.min(), times.max() if times.max() > times.min() else times.min() + 1)

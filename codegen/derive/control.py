@@ -36,6 +36,10 @@ The laws (docs/method.md; eq. N are the paper's):
 * VS off: the null-space term removed (``beta = 0``, eq. 26);
 * MC (eqs. 13, 16, 28-32, 38): ``qddot_r = A_mc^+ ([rhs_mc; F_r - Hdot_mom qdot])`` with the
   kept tip rows and the momentum rows, ``F_r = K_mc (mom_hold - L_mom)``, no null-space term;
+* SR, the switching-free law (ours, docs/design.md): ``qddot_r = J_e^+ rhs + P_Je z``,
+  ``z = B^# K_vs v_b - K_L (P_Je - P_Je B^# B) qdot`` with ``B = H_bm P_Je`` and the damped
+  inverse ``B^# = B^T (B B^T + lambda^2 I)^-1``, ``lambda`` rising as the reaction margin falls
+  below ``sr_eps``; no ``Hdot_bm qdot`` in the reaction;
 * computed torque, eq. 17: ``tau = H_m qddot_r + c_m + D_m qdot + H_bm^T Vdot_b`` with ``c_m``
   from RNEA (or, the same value, ``rnea(q, v, [Vdot_b; qddot_r])[k:] + D_m qdot``, whichever
   has fewer operations).  With ``base_acceleration = model``, ``Vdot_b`` solves the base row of eq. 1 with
@@ -50,8 +54,8 @@ import numpy as np
 
 from .equivalence import sx_function
 from ..contract import MODES, REF, gain_slices, input_layout, output_layout
-from .linalg import (MinNormSolver, blockdiag_rotation, cofactor_null_vector, frobenius_margin, signed_det,
-                     solve_square, vee_skew)
+from .linalg import (MinNormSolver, blockdiag_rotation, cofactor_null_vector, damped_least_squares,
+                     frobenius_margin, signed_det, solve_square, vee_skew)
 from .symbolic import momentum_matrix
 
 
@@ -184,6 +188,34 @@ def _self_motion_damping(Q, gains, tail):
     return [t - K_L * ui for t, ui in zip(tail, u)]
 
 
+def _sr_damping(Q, gains):
+    """``lambda^2`` of the SR law's damped inverse, in the units of ``B B^T``: zero while the
+    reaction margin is above ``sr_eps``, rising smoothly (C^1) to ``(sr_lambda |H_bm|_F)^2`` where
+    it vanishes: ``(sr_lambda |H_bm|_F)^2 (1 - (margin / sr_eps)^2)^2`` below ``sr_eps``."""
+    g = gain_slices(Q.model)
+    eps, lam = gains[g["sr_eps"]], gains[g["sr_lambda"]]
+    x = Q.margin / ca.fmax(eps, 1e-300)
+    shape = ca.if_else(x < 1, (1 - x * x) ** 2, 0)
+    norm2 = ca.sumsqr(Q.H_bm)
+    return lam * lam * norm2 * shape
+
+
+def _sr_tail(Q, gains):
+    """Null-space coordinates of the switching-free law (ours, docs/design.md):
+    ``z = B^# w - K_L (I - B^# B) Q_2^T qdot`` with ``B = H_bm Q_2``, the damped inverse
+    ``B^# = (B^T B + lambda^2 I)^-1 B^T`` (:func:`_sr_damping`,
+    :func:`codegen.derive.linalg.damped_least_squares`) and ``w = K_vs v_b - h Hdot_bm qdot``
+    with ``h = sr_h`` (0 by default: the velocity-product term of eq. 21 left out), the
+    self-motion damped on what the reaction leaves."""
+    g = gain_slices(Q.model)
+    B = Q.B
+    u = ca.vertcat(*Q.J_solver.rotated(Q.qdot.T)[0][Q.J_solver.m:])  # Q_2^T qdot
+    w = gains[g["kvs"]] * Q.v_b - gains[g["sr_h"]] * Q.Hbmdot_qdot
+    reaction, reached = damped_least_squares(B, _sr_damping(Q, gains), [w, ca.mtimes(B, u)])
+    z = reaction - gains[g["kl"]] * (u - reached)
+    return [z[i] for i in range(z.size1())]
+
+
 def _qddot_r(Q, mode, syms):
     """Commanded joint acceleration of one mode, as an :class:`_Affine` of ``Vdot_b``."""
     model, k, gains = Q.model, Q.model.k, syms["gains"]
@@ -201,6 +233,8 @@ def _qddot_r(Q, mode, syms):
             w = w + ca.mtimes(Q.H_bm, Q.J_solver.solve(Q.Jedot_qdot))
         tail, extra = _nullspace_term(Q, w)
         return _Affine(Q.J_solver, rhs0, E, _self_motion_damping(Q, gains, tail), extra)
+    if mode == "sr":
+        return _Affine(Q.J_solver, rhs0, E, _sr_tail(Q, gains))
     return _Affine(Q.J_solver, rhs0, E)
 
 

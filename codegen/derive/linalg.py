@@ -302,3 +302,40 @@ def frobenius_margin(H, B):
     det_s = signed_det(S)
     norm_h = ca.sqrt(_sum(H[i, j] * H[i, j] for i in range(H.size1()) for j in range(H.size2())))
     return k * ca.sqrt(ca.fmax(det_s, 0) / trace_adj) / norm_h
+
+
+def damped_least_squares(B, lam2, rhs):
+    """``(B^T B + lam2 I)^-1 B^T b`` for each column ``b`` of ``rhs``: the minimiser of
+    ``|B z - b|^2 + lam2 |z|^2``, by a Householder QR of ``[B; sqrt(lam2) I]`` (rows >= cols).
+
+    No normal equations: the conditioning is that of ``[B; sqrt(lam2) I]``, not its square, which
+    is what keeps the undamped case (``lam2 = 0``, ``B`` square or tall with full column rank,
+    then ``B^+ b``) as accurate as a solve with ``B`` itself. Equal to ``B^T (B B^T + lam2 I)^-1 b``
+    (the same damped inverse written from the other side).
+
+    Parameters
+    ----------
+    B : casadi.SX (k x r)
+    lam2 : casadi.SX (1 x 1), >= 0
+    rhs : list of casadi.SX columns (k)
+
+    Returns
+    -------
+    list of casadi.SX columns (r)
+    """
+    k, r = B.size1(), B.size2()
+    M = ca.vertcat(B, ca.sqrt(lam2) * ca.SX.eye(r))
+    R, reflections = _householder_qr(M)
+    out = []
+    for b in rhs:
+        z = [b[i] for i in range(k)] + [ca.SX(0)] * r
+        for reflection in reflections:  # z <- Q^T z
+            _reflect(reflection, z)
+        x = [None] * r
+        for i in reversed(range(r)):  # R x = (Q^T z)[:r]
+            acc = z[i]
+            for j in range(i + 1, r):
+                acc = acc - R[i][j] * x[j]
+            x[i] = acc / R[i][i]
+        out.append(ca.vertcat(*x))
+    return out

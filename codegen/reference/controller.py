@@ -117,7 +117,8 @@ class ReferenceController:
 
         Parameters
         ----------
-        mode : {'vs', 'vs_off', 'mc'}
+        mode : str
+            One of codegen.contract.MODES.
         q, v : ndarray (nv,)
         ref : ndarray (24,)
             ``p_d``, ``R_d`` (column-major), ``V_d``, ``Vdot_d``, world frame.
@@ -195,6 +196,8 @@ class ReferenceController:
             return np.linalg.pinv(A_mc) @ np.concatenate(
                 [rhs[keep], F_r - self.momentum_map_dot_qdot(c["q"], c["v"])])
         qddot = J_pinv @ rhs
+        if mode == "sr":
+            return qddot + self._sr_null_space(c, J_pinv)
         if mode == "vs":
             w = c["gains"][g["kvs"]] * c["v"][:k] - c["Hbmdot_qdot"]
             if model.control.zeta == "eq37":
@@ -206,6 +209,23 @@ class ReferenceController:
                 qddot = qddot + P @ np.linalg.pinv(c["H_bm"] @ P) @ w
             qddot = qddot - c["gains"][g["kl"]] * (P @ c["v"][k:])  # self-motion damping (ours)
         return qddot
+
+    def _sr_null_space(self, c, J_pinv):
+        """The switching-free law's null-space term from its definition: the projector formed,
+        the damping from numpy's SVD of ``H_bm P_Je`` (the margin ``k / (|H|_F |B^+|_F)``)."""
+        model, k = self.model, self.model.k
+        g = gain_slices(model)
+        P = np.eye(model.n) - J_pinv @ c["J_e"]
+        H = c["H_bm"]
+        B = H @ P
+        margin = k / (np.linalg.norm(H) * np.linalg.norm(np.linalg.pinv(B, rcond=1e-15)))
+        eps, lam = c["gains"][g["sr_eps"]][0], c["gains"][g["sr_lambda"]][0]
+        x = margin / eps if eps > 0 else np.inf
+        lam2 = (lam * np.linalg.norm(H)) ** 2 * ((1 - x * x) ** 2 if x < 1 else 0.0)
+        B_sharp = B.T @ np.linalg.inv(B @ B.T + lam2 * np.eye(k))
+        qdot = c["v"][k:]
+        w = c["gains"][g["kvs"]] * c["v"][:k] - c["gains"][g["sr_h"]] * c["Hbmdot_qdot"]
+        return B_sharp @ w - c["gains"][g["kl"]][0] * (P - B_sharp @ B) @ qdot
 
     @staticmethod
     def _cofactor_null_vector(J):

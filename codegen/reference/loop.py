@@ -62,7 +62,6 @@ class ReferenceLoop:
         self.pm = self.model.pin_model
         self.data = self.pm.createData()
         k = self.model.k
-        self.gains = scenario.law_gains(exited=False)
         self.q = self.model.q_rest.copy()
         self.q[:k] += self.p["initial_deflection"]
         self.v = np.zeros(self.model.nv)
@@ -70,17 +69,48 @@ class ReferenceLoop:
         p0, self.R0 = self._tip(self.q)
         self.p0 = p0
         self.law = Quintic(0.0, self.p["duration"])
-        self.mode = MODES["vs"]
+        self.vtime = self.vtime_t = self.rate_dot = 0.0  # the path-timing slack (retime)
+        self.rate = 1.0
+        self.last_margin = float("nan")
+        self.mode = MODES[self.p["outside_mode"]]
+        self.start_margin = self._margin_at_rest(self.q)
+        self.gains = scenario.law_gains(exited=False, start_margin=self.start_margin)
         self.entered = self.inside = self.armed = False
         self.entries = 0
         self.t_in = self.t_out = -1.0
         self.s = self.s_prev = 0.0
         self.mom_hold = np.zeros(self.model.control.momentum_rows(k))
 
+    def _margin_at_rest(self, q):
+        """The reaction margin at ``q`` (the runtime's ctl_init latches it at the start)."""
+        m = self.model
+        ref = np.concatenate([self.p0, self.R0.ravel(order="F"), np.zeros(12)])
+        out = self.ctrl.evaluate(MODE_NAMES[self.mode], q, np.zeros(m.nv), ref,
+                                 np.zeros(m.control.momentum_rows(m.k)), self.sc.law_gains(), np.zeros(m.k))
+        return float(out["margin"])
+
     def _tip(self, q):
         pin.framesForwardKinematics(self.pm, self.data, q)
         f = self.data.oMf[self.pm.getFrameId(self.model.ee_frame)]
         return f.translation.copy(), f.rotation.copy()
+
+    def _time_law(self, t):
+        """``s, sdot, sddot`` at ``t``: the time law, on a virtual time with a lagging rate that
+        falls where the margin is low when retiming (as runtime_c/ctl.c: advance_virtual_time)."""
+        p = self.p
+        if not p["retime"]:
+            return self.law(t)
+        h = t - self.vtime_t
+        self.vtime += self.rate * h
+        self.rate = float(np.clip(self.rate + self.rate_dot * h, p["retime_min_rate"], 1.0))
+        self.vtime_t = t
+        margin_r = p["retime_margin"] * self.start_margin
+        target = 1.0
+        if np.isfinite(self.last_margin) and self.last_margin < margin_r:
+            target = p["retime_min_rate"] + (1.0 - p["retime_min_rate"]) * self.last_margin / margin_r
+        self.rate_dot = (target - self.rate) / p["retime_time"]
+        s, ds, dds = self.law(self.vtime)
+        return s, ds * self.rate, dds * self.rate ** 2 + ds * self.rate_dot
 
     def _reference(self, t):
         L, d = self.model.path_length, self.model.path_direction
@@ -88,7 +118,7 @@ class ReferenceLoop:
             s = float(np.clip(np.dot(self._tip(self.q)[0] - self.p0, d) / L, 0.0, 1.0))
             sd = sdd = 0.0
         else:
-            s, sd, sdd = self.law(t)
+            s, sd, sdd = self._time_law(t)
         self.s = s
         return np.concatenate([self.p0 + s * L * d, self.R0.ravel(order="F"), sd * L * d, np.zeros(3),
                                sdd * L * d, np.zeros(3)])
@@ -116,8 +146,8 @@ class ReferenceLoop:
                 self.inside, self.t_out = False, t
                 if p["replan"]:
                     self._replan(t)
-                self.mode = MODES["vs"]
-                self.gains = self.sc.law_gains(exited=True)
+                self.mode = MODES[p["outside_mode"]]
+                self.gains = self.sc.law_gains(exited=True, start_margin=self.start_margin)
                 self.entered = self.entries >= p["max_entries"]
         self.s_prev = self.s
 
@@ -161,6 +191,7 @@ class ReferenceLoop:
             for key, value in (("t", t), ("mode", mode), ("q", self.q), ("v", self.v), ("tau", tau),
                                ("detA", out["detA"])):
                 rows[key].append(np.copy(value))
+            self.last_margin = float(out["margin"])
             self._supervise(t, out)
             self._rk4(tau, dt)
         return {key: np.array(value) for key, value in rows.items()}

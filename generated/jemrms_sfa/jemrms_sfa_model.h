@@ -6,7 +6,7 @@
 #include "jemrms_sfa.h" /* CasADi's prototypes of the functions below */
 
 #define FBM_INPUT_HASH "sha256:cd14de6071e35e9fcc6bdbbb35bd8e292c5d32cb890197d1ff0135ec1a3794ba" /* the model file, the URDF, the tool versions */
-#define FBM_CODE_DIGEST "sha256:43b57d5619badfcdf92d4262174b72dd27e434d2a14a26ba82ee31e5350f93b9" /* jemrms_sfa.c and jemrms_sfa.h */
+#define FBM_CODE_DIGEST "sha256:3f7204f7fa3ce50f70d037678dd3da9c15ce653148cc92d452daca76cd4a728f" /* jemrms_sfa.c and jemrms_sfa.h */
 
 #define JEMRMS_SFA_NQ 12 /* generalised coordinates q_all = [q_b; q_m] */
 #define JEMRMS_SFA_NV 12 /* generalised velocities v_all */
@@ -90,6 +90,10 @@
 #define JEMRMS_SFA_CTRL_MC_SZ_RES 6
 #define JEMRMS_SFA_CTRL_MC_SZ_IW 0
 #define JEMRMS_SFA_CTRL_MC_SZ_W 0
+#define JEMRMS_SFA_CTRL_SR_SZ_ARG 6
+#define JEMRMS_SFA_CTRL_SR_SZ_RES 6
+#define JEMRMS_SFA_CTRL_SR_SZ_IW 0
+#define JEMRMS_SFA_CTRL_SR_SZ_W 0
 
 #define JEMRMS_SFA_SZ_ARG 6 /* the largest over all functions */
 #define JEMRMS_SFA_SZ_RES 6 /* the largest over all functions */
@@ -118,22 +122,25 @@
 #define FBM_GAIN_KVS 12 /* 3 entries */
 #define FBM_GAIN_KMC 15 /* 2 entries */
 #define FBM_GAIN_KL 17 /* 1 entries */
+#define FBM_GAIN_SR_EPS 18 /* 1 entries */
+#define FBM_GAIN_SR_LAMBDA 19 /* 1 entries */
+#define FBM_GAIN_SR_H 20 /* 1 entries */
 #define FBM_REF_P_D 0 /* 3 entries */
 #define FBM_REF_R_D 3 /* 9 entries */
 #define FBM_REF_V_D 12 /* 6 entries */
 #define FBM_REF_VDOT_D 18 /* 6 entries */
-#define FBM_NGAIN 18
+#define FBM_NGAIN 21
 #define FBM_NREF 24
 #define FBM_LAW_N_IN 6
 #define FBM_LAW_IN_Q_ALL 0 /* size 12 */
 #define FBM_LAW_IN_V_ALL 1 /* size 12 */
 #define FBM_LAW_IN_REF 2 /* size 24 */
 #define FBM_LAW_IN_MOM_HOLD 3 /* size 2 */
-#define FBM_LAW_IN_GAINS 4 /* size 18 */
+#define FBM_LAW_IN_GAINS 4 /* size 21 */
 #define FBM_LAW_IN_VDOT_B_MEAS 5 /* size 3 */
-#define FBM_LAW_IN_SIZES {12, 12, 24, 2, 18, 3}
-#define FBM_LAW_IN_OFFSETS {0, 12, 24, 48, 50, 68}
-#define FBM_LAW_IN_TOTAL 71
+#define FBM_LAW_IN_SIZES {12, 12, 24, 2, 21, 3}
+#define FBM_LAW_IN_OFFSETS {0, 12, 24, 48, 50, 71}
+#define FBM_LAW_IN_TOTAL 74
 #define FBM_LAW_N_OUT 6
 #define FBM_LAW_OUT_TAU 0 /* size 9 */
 #define FBM_LAW_OUT_QDDOT_R 1 /* size 9 */
@@ -147,9 +154,10 @@
 #define FBM_MODE_VS 0
 #define FBM_MODE_VS_OFF 1
 #define FBM_MODE_MC 2
-#define FBM_N_MODES 3
+#define FBM_MODE_SR 3
+#define FBM_N_MODES 4
 /* X(mode, law term, name) for every mode, in order */
-#define FBM_MODES(X) X(VS, ctrl_vs, "vs") X(VS_OFF, ctrl_vs_off, "vs_off") X(MC, ctrl_mc, "mc")
+#define FBM_MODES(X) X(VS, ctrl_vs, "vs") X(VS_OFF, ctrl_vs_off, "vs_off") X(MC, ctrl_mc, "mc") X(SR, ctrl_sr, "sr")
 /* X(name, value, text) for every status of the runtime */
 #define FBM_STATUSES(X) X(OK, 0, "ok") X(SATURATED, 1, "saturated") X(ERR_NULL, 16, "null pointer argument") X(ERR_NOT_INITIALISED, 17, "not initialised") X(ERR_ALREADY_INITIALISED, 18, "already initialised") X(ERR_PARAMS, 19, "invalid parameter table") X(ERR_WORK, 20, "work memory too small") X(ERR_SPARSITY, 21, "generated output not dense") X(ERR_INPUT, 22, "invalid input") X(ERR_OUTPUT, 23, "non-finite law output") X(ERR_LAYOUT, 24, "law interface differs from the generated header")
 #define FBM_STATUS_ERROR_FIRST 16

@@ -43,6 +43,7 @@ extern "C" {
 #define casadi_f16 CASADI_PREFIX(f16)
 #define casadi_f17 CASADI_PREFIX(f17)
 #define casadi_f18 CASADI_PREFIX(f18)
+#define casadi_f19 CASADI_PREFIX(f19)
 #define casadi_f2 CASADI_PREFIX(f2)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
@@ -120,7 +121,7 @@ static const casadi_int casadi_s6[3] = {2, 1, 1};
 static const casadi_int casadi_s7[3] = {3, 4, 1};
 static const casadi_int casadi_s8[3] = {3, 1, 1};
 static const casadi_int casadi_s9[3] = {24, 1, 1};
-static const casadi_int casadi_s10[3] = {15, 1, 1};
+static const casadi_int casadi_s10[3] = {18, 1, 1};
 
 /* planar3_mass:(q_all[4])->(M[4x4]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
@@ -3027,7 +3028,7 @@ CASADI_SYMBOL_EXPORT int planar3_base_work_bytes(casadi_int *sz_arg, casadi_int*
   return 0;
 }
 
-/* planar3_ctrl_vs:(q_all[4],v_all[4],ref[24],mom_hold,gains[15],vdot_b_meas)->(tau[3],qddot_r[3],vdot_b,detA,margin,momentum) */
+/* planar3_ctrl_vs:(q_all[4],v_all[4],ref[24],mom_hold,gains[18],vdot_b_meas)->(tau[3],qddot_r[3],vdot_b,detA,margin,momentum) */
 static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -3574,7 +3575,7 @@ CASADI_SYMBOL_EXPORT int planar3_ctrl_vs_work_bytes(casadi_int *sz_arg, casadi_i
   return 0;
 }
 
-/* planar3_ctrl_vs_off:(q_all[4],v_all[4],ref[24],mom_hold,gains[15],vdot_b_meas)->(tau[3],qddot_r[3],vdot_b,detA,margin,momentum) */
+/* planar3_ctrl_vs_off:(q_all[4],v_all[4],ref[24],mom_hold,gains[18],vdot_b_meas)->(tau[3],qddot_r[3],vdot_b,detA,margin,momentum) */
 static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -4096,7 +4097,7 @@ CASADI_SYMBOL_EXPORT int planar3_ctrl_vs_off_work_bytes(casadi_int *sz_arg, casa
   return 0;
 }
 
-/* planar3_ctrl_mc:(q_all[4],v_all[4],ref[24],mom_hold,gains[15],vdot_b_meas)->(tau[3],qddot_r[3],vdot_b,detA,margin,momentum) */
+/* planar3_ctrl_mc:(q_all[4],v_all[4],ref[24],mom_hold,gains[18],vdot_b_meas)->(tau[3],qddot_r[3],vdot_b,detA,margin,momentum) */
 static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -4650,6 +4651,592 @@ CASADI_SYMBOL_EXPORT int planar3_ctrl_mc_work(casadi_int *sz_arg, casadi_int* sz
 }
 
 CASADI_SYMBOL_EXPORT int planar3_ctrl_mc_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 6*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 6*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* planar3_ctrl_sr:(q_all[4],v_all[4],ref[24],mom_hold,gains[18],vdot_b_meas)->(tau[3],qddot_r[3],vdot_b,detA,margin,momentum) */
+static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
+  casadi_real a60, a61, a62, a63, a64, a65, a66, a67;
+  a00=arg[0][1];
+  a01=cos(a00);
+  a02=arg[1][0];
+  a03=(a01*a02);
+  a04=5.9999999999999998e-02;
+  a05=arg[1][1];
+  a06=(a04*a05);
+  a00=sin(a00);
+  a07=(a02*a00);
+  a06=(a06-a07);
+  a08=(a03*a06);
+  a09=(a03*a07);
+  a08=(a08+a09);
+  a09=1.8749999999999999e-03;
+  a10=arg[2][18];
+  a11=arg[4][6];
+  a12=arg[2][12];
+  a13=1.4999999999999999e-01;
+  a14=(a13*a00);
+  a15=1.0154299999999999e-01;
+  a16=arg[0][2];
+  a17=cos(a16);
+  a18=(a00*a17);
+  a16=sin(a16);
+  a19=(a01*a16);
+  a18=(a18+a19);
+  a19=(a15*a18);
+  a19=(a14+a19);
+  a20=arg[0][3];
+  a21=cos(a20);
+  a22=(a18*a21);
+  a23=(a01*a17);
+  a24=(a00*a16);
+  a23=(a23-a24);
+  a20=sin(a20);
+  a24=(a23*a20);
+  a22=(a22+a24);
+  a24=(a15*a22);
+  a25=(a19+a24);
+  a26=(a05*a25);
+  a26=(a02-a26);
+  a27=(a14-a25);
+  a28=arg[1][2];
+  a29=(a27*a28);
+  a26=(a26+a29);
+  a30=arg[1][3];
+  a31=(a24*a30);
+  a26=(a26-a31);
+  a12=(a12-a26);
+  a11=(a11*a12);
+  a10=(a10+a11);
+  a11=arg[4][0];
+  a12=arg[2][0];
+  a32=arg[0][0];
+  a33=(a13*a01);
+  a33=(a32+a33);
+  a34=(a15*a23);
+  a34=(a33+a34);
+  a23=(a21*a23);
+  a35=(a18*a20);
+  a23=(a23-a35);
+  a35=(a15*a23);
+  a34=(a34+a35);
+  a12=(a12-a34);
+  a11=(a11*a12);
+  a10=(a10+a11);
+  a11=(a13*a05);
+  a11=(a11-a07);
+  a12=(a17*a11);
+  a36=(a03*a16);
+  a12=(a12-a36);
+  a36=(a05+a28);
+  a37=(a15*a36);
+  a37=(a12+a37);
+  a38=(a21*a37);
+  a39=(a03*a17);
+  a11=(a16*a11);
+  a39=(a39+a11);
+  a11=(a20*a39);
+  a38=(a38-a11);
+  a11=(a30*a38);
+  a40=(a28*a12);
+  a07=(a05*a07);
+  a41=(a17*a07);
+  a03=(a03*a05);
+  a42=(a16*a03);
+  a41=(a41+a42);
+  a41=(a40-a41);
+  a42=(a21*a41);
+  a43=(a16*a07);
+  a44=(a17*a03);
+  a43=(a43-a44);
+  a44=(a28*a39);
+  a43=(a43-a44);
+  a45=(a20*a43);
+  a42=(a42+a45);
+  a42=(a11+a42);
+  a45=(a23*a42);
+  a46=(a21*a43);
+  a47=(a20*a41);
+  a46=(a46-a47);
+  a47=(a21*a39);
+  a37=(a20*a37);
+  a47=(a47+a37);
+  a37=(a30*a47);
+  a46=(a46-a37);
+  a48=(a22*a46);
+  a45=(a45-a48);
+  a48=(a30+a36);
+  a49=(a22*a47);
+  a50=(a15*a48);
+  a50=(a38+a50);
+  a50=(a23*a50);
+  a49=(a49+a50);
+  a50=(a48*a49);
+  a45=(a45-a50);
+  a10=(a10-a45);
+  a45=casadi_sq(a25);
+  a50=casadi_sq(a27);
+  a45=(a45+a50);
+  a50=casadi_sq(a24);
+  a45=(a45+a50);
+  a45=sqrt(a45);
+  a50=(-a25);
+  a50=copysign(a45,a50);
+  a10=(a10/a50);
+  a51=1.8999999999999999e+00;
+  a52=3.1578947368421047e-02;
+  a52=(a52*a00);
+  a53=4.7368421052631571e-01;
+  a54=6.6666666666666663e-01;
+  a55=5.0771999999999998e-02;
+  a18=(a55*a18);
+  a18=(a14+a18);
+  a54=(a54*a18);
+  a18=3.3333333333333331e-01;
+  a56=(a55*a22);
+  a19=(a19+a56);
+  a18=(a18*a19);
+  a54=(a54+a18);
+  a53=(a53*a54);
+  a52=(a52+a53);
+  a51=(a51*a52);
+  a52=(a50-a25);
+  a53=8.9999999999999991e-01;
+  a14=(a14-a54);
+  a53=(a53*a14);
+  a14=(a27*a53);
+  a54=(a51*a52);
+  a14=(a14-a54);
+  a54=1.5231599999999998e-02;
+  a18=(a54*a22);
+  a19=(a24*a18);
+  a14=(a14+a19);
+  a19=0.;
+  a56=casadi_fabs(a25);
+  a56=(a45+a56);
+  a45=(a45*a56);
+  a56=(a19<a45);
+  a45=(a56?a45:0);
+  a56=(!a56);
+  a57=1.;
+  a56=(a56?a57:0);
+  a45=(a45+a56);
+  a14=(a14/a45);
+  a56=(a52*a14);
+  a56=(a51+a56);
+  a58=(a10*a56);
+  a59=(a27*a14);
+  a59=(a53-a59);
+  a33=(a34-a33);
+  a34=(a34-a32);
+  a60=(a52*a34);
+  a61=(a27*a33);
+  a60=(a60+a61);
+  a61=(a24*a35);
+  a60=(a60-a61);
+  a60=(a60/a45);
+  a61=(a27*a60);
+  a33=(a33-a61);
+  a61=casadi_sq(a33);
+  a62=(a24*a60);
+  a35=(a35+a62);
+  a62=casadi_sq(a35);
+  a61=(a61+a62);
+  a61=sqrt(a61);
+  a62=copysign(a61,a33);
+  a63=(a33+a62);
+  a64=(a59*a63);
+  a14=(a24*a14);
+  a14=(a14-a18);
+  a65=(a35*a14);
+  a64=(a64+a65);
+  a33=casadi_fabs(a33);
+  a33=(a61+a33);
+  a61=(a61*a33);
+  a33=(a19<a61);
+  a61=(a33?a61:0);
+  a33=(!a33);
+  a33=(a33?a57:0);
+  a61=(a61+a33);
+  a64=(a64/a61);
+  a33=(a63*a64);
+  a59=(a59-a33);
+  a33=arg[2][19];
+  a65=arg[4][7];
+  a66=arg[2][13];
+  a66=(a66-a49);
+  a65=(a65*a66);
+  a33=(a33+a65);
+  a65=arg[4][1];
+  a66=arg[2][1];
+  a66=(a66-a25);
+  a65=(a65*a66);
+  a33=(a33+a65);
+  a22=(a22*a42);
+  a23=(a23*a46);
+  a22=(a22+a23);
+  a26=(a26*a48);
+  a22=(a22+a26);
+  a33=(a33-a22);
+  a60=(a52*a60);
+  a34=(a34-a60);
+  a60=(a10*a34);
+  a33=(a33+a60);
+  a33=(a33/a62);
+  a60=(a59*a33);
+  a58=(a58-a60);
+  a60=5.9999999999999998e-01;
+  a41=(a60*a41);
+  a22=(a55*a36);
+  a22=(a12+a22);
+  a22=(a60*a22);
+  a26=(a36*a22);
+  a41=(a41-a26);
+  a23=2.9999999999999999e-01;
+  a42=(a23*a42);
+  a65=(a55*a48);
+  a65=(a38+a65);
+  a65=(a23*a65);
+  a66=(a48*a65);
+  a42=(a42-a66);
+  a25=(a21*a42);
+  a46=(a23*a46);
+  a49=(a23*a47);
+  a48=(a48*a49);
+  a46=(a46+a48);
+  a67=(a20*a46);
+  a25=(a25-a67);
+  a41=(a41+a25);
+  a25=(a17*a41);
+  a43=(a60*a43);
+  a67=(a60*a39);
+  a36=(a36*a67);
+  a43=(a43+a36);
+  a42=(a20*a42);
+  a46=(a21*a46);
+  a42=(a42+a46);
+  a43=(a43+a42);
+  a42=(a16*a43);
+  a25=(a25-a42);
+  a06=(a05*a06);
+  a06=(a07+a06);
+  a25=(a25-a06);
+  a25=(a01*a25);
+  a41=(a16*a41);
+  a43=(a17*a43);
+  a41=(a41+a43);
+  a41=(a00*a41);
+  a25=(a25-a41);
+  a58=(a58+a25);
+  a41=300.;
+  a41=(a41*a32);
+  a41=(a02+a41);
+  a58=(a58+a41);
+  a64=(a35*a64);
+  a14=(a14-a64);
+  a64=arg[4][12];
+  a02=(a02*a64);
+  a64=arg[4][17];
+  a25=(a25*a64);
+  a02=(a02-a25);
+  a25=casadi_sq(a14);
+  a64=casadi_fmax(a25,a19);
+  a64=sqrt(a64);
+  a41=casadi_sq(a51);
+  a32=casadi_sq(a53);
+  a41=(a41+a32);
+  a32=casadi_sq(a18);
+  a41=(a41+a32);
+  a32=sqrt(a41);
+  a64=(a64/a32);
+  a32=arg[4][15];
+  a43=1.0000000000000000e-300;
+  a32=casadi_fmax(a32,a43);
+  a32=(a64/a32);
+  a43=(a32<a57);
+  a06=arg[4][16];
+  a06=casadi_sq(a06);
+  a41=(a41*a06);
+  a32=casadi_sq(a32);
+  a32=(a57-a32);
+  a32=casadi_sq(a32);
+  a41=(a41*a32);
+  a43=(a43?a41:0);
+  a25=(a25+a43);
+  a25=sqrt(a25);
+  a43=copysign(a25,a14);
+  a41=(a14+a43);
+  a32=(a02*a41);
+  a06=casadi_fabs(a14);
+  a06=(a25+a06);
+  a25=(a25*a06);
+  a19=(a19<a25);
+  a25=(a19?a25:0);
+  a19=(!a19);
+  a19=(a19?a57:0);
+  a25=(a25+a19);
+  a32=(a32/a25);
+  a32=(a41*a32);
+  a02=(a02-a32);
+  a02=(a02/a43);
+  a32=arg[4][14];
+  a19=(a05*a52);
+  a29=(a29+a19);
+  a29=(a29-a31);
+  a29=(a29/a45);
+  a31=(a24*a29);
+  a31=(a30+a31);
+  a29=(a27*a29);
+  a29=(a28-a29);
+  a29=(a63*a29);
+  a19=(a35*a31);
+  a29=(a29+a19);
+  a29=(a29/a61);
+  a29=(a35*a29);
+  a31=(a31-a29);
+  a29=(a14*a31);
+  a19=(a41*a29);
+  a19=(a19/a25);
+  a41=(a41*a19);
+  a29=(a29-a41);
+  a29=(a29/a43);
+  a31=(a31+a29);
+  a32=(a32*a31);
+  a02=(a02+a32);
+  a32=(a14*a02);
+  a58=(a58-a32);
+  a32=2.3999999999999999e+00;
+  a56=(a56/a50);
+  a34=(a34/a50);
+  a34=(a34/a62);
+  a59=(a59*a34);
+  a56=(a56-a59);
+  a32=(a32-a56);
+  a58=(a58/a32);
+  a32=(a58/a50);
+  a10=(a10+a32);
+  a34=(a34*a58);
+  a33=(a33+a34);
+  a34=(a63*a33);
+  a32=(a35*a02);
+  a34=(a34+a32);
+  a34=(a34/a61);
+  a63=(a63*a34);
+  a63=(a63-a33);
+  a33=(a27*a63);
+  a61=(a52*a10);
+  a33=(a33-a61);
+  a35=(a35*a34);
+  a35=(a35-a02);
+  a02=(a24*a35);
+  a33=(a33-a02);
+  a33=(a33/a45);
+  a52=(a52*a33);
+  a10=(a10+a52);
+  a09=(a09*a10);
+  a52=(a04*a10);
+  a00=(a00*a58);
+  a03=(a03-a00);
+  a52=(a52+a03);
+  a04=(a04*a52);
+  a09=(a09+a04);
+  a08=(a08-a09);
+  a09=5.1550000000000001e-04;
+  a27=(a27*a33);
+  a63=(a63-a27);
+  a27=(a63-a10);
+  a09=(a09*a27);
+  a04=3.0463199999999996e-02;
+  a01=(a01*a58);
+  a07=(a07+a01);
+  a01=(a16*a07);
+  a52=(a13*a10);
+  a03=(a03+a52);
+  a52=(a17*a03);
+  a01=(a01-a52);
+  a01=(a01-a44);
+  a44=(a55*a27);
+  a44=(a01+a44);
+  a04=(a04*a44);
+  a09=(a09+a04);
+  a39=(a39*a22);
+  a12=(a12*a67);
+  a39=(a39-a12);
+  a09=(a09+a39);
+  a39=2.5779999999999998e-04;
+  a24=(a24*a33);
+  a35=(a35+a24);
+  a24=(a27+a35);
+  a39=(a39*a24);
+  a27=(a15*a27);
+  a01=(a01+a27);
+  a27=(a21*a01);
+  a07=(a17*a07);
+  a03=(a16*a03);
+  a07=(a07+a03);
+  a40=(a40-a07);
+  a07=(a20*a40);
+  a27=(a27-a07);
+  a27=(a27-a37);
+  a55=(a55*a24);
+  a27=(a27+a55);
+  a54=(a54*a27);
+  a39=(a39+a54);
+  a47=(a47*a65);
+  a38=(a38*a49);
+  a47=(a47-a38);
+  a39=(a39+a47);
+  a47=(a21*a40);
+  a01=(a20*a01);
+  a47=(a47+a01);
+  a11=(a11+a47);
+  a11=(a23*a11);
+  a11=(a11-a66);
+  a66=(a20*a11);
+  a23=(a23*a27);
+  a48=(a48+a23);
+  a23=(a21*a48);
+  a66=(a66+a23);
+  a15=(a15*a66);
+  a15=(a39+a15);
+  a09=(a09+a15);
+  a40=(a60*a40);
+  a40=(a40-a26);
+  a21=(a21*a11);
+  a20=(a20*a48);
+  a21=(a21-a20);
+  a40=(a40+a21);
+  a16=(a16*a40);
+  a60=(a60*a44);
+  a36=(a36+a60);
+  a66=(a66+a36);
+  a17=(a17*a66);
+  a16=(a16+a17);
+  a13=(a13*a16);
+  a13=(a09+a13);
+  a08=(a08+a13);
+  a13=5.0000000000000003e-02;
+  a16=(a13*a05);
+  a08=(a08+a16);
+  if (res[0]!=0) res[0][0]=a08;
+  a08=(a13*a28);
+  a09=(a09+a08);
+  if (res[0]!=0) res[0][1]=a09;
+  a13=(a13*a30);
+  a39=(a39+a13);
+  if (res[0]!=0) res[0][2]=a39;
+  a10=(-a10);
+  if (res[1]!=0) res[1][0]=a10;
+  if (res[1]!=0) res[1][1]=a63;
+  if (res[1]!=0) res[1][2]=a35;
+  a58=(-a58);
+  if (res[2]!=0) res[2][0]=a58;
+  a50=(a50*a62);
+  a14=(a14*a50);
+  if (res[3]!=0) res[3][0]=a14;
+  if (res[4]!=0) res[4][0]=a64;
+  a28=(a28*a53);
+  a05=(a05*a51);
+  a28=(a28-a05);
+  a30=(a30*a18);
+  a28=(a28-a30);
+  if (res[5]!=0) res[5][0]=a28;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar3_ctrl_sr(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f19(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int planar3_ctrl_sr_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void planar3_ctrl_sr_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void planar3_ctrl_sr_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void planar3_ctrl_sr_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int planar3_ctrl_sr_n_in(void) { return 6;}
+
+CASADI_SYMBOL_EXPORT casadi_int planar3_ctrl_sr_n_out(void) { return 6;}
+
+CASADI_SYMBOL_EXPORT casadi_real planar3_ctrl_sr_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar3_ctrl_sr_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q_all";
+    case 1: return "v_all";
+    case 2: return "ref";
+    case 3: return "mom_hold";
+    case 4: return "gains";
+    case 5: return "vdot_b_meas";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar3_ctrl_sr_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "tau";
+    case 1: return "qddot_r";
+    case 2: return "vdot_b";
+    case 3: return "detA";
+    case 4: return "margin";
+    case 5: return "momentum";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar3_ctrl_sr_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s9;
+    case 3: return casadi_s2;
+    case 4: return casadi_s10;
+    case 5: return casadi_s2;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar3_ctrl_sr_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s8;
+    case 1: return casadi_s8;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    case 5: return casadi_s2;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int planar3_ctrl_sr_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 6;
+  if (sz_res) *sz_res = 6;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar3_ctrl_sr_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 6*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 6*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);

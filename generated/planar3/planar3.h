@@ -362,6 +362,24 @@ int planar3_ctrl_mc_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_in
 #define planar3_ctrl_mc_SZ_RES 6
 #define planar3_ctrl_mc_SZ_IW 0
 #define planar3_ctrl_mc_SZ_W 0
+int planar3_ctrl_sr(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int planar3_ctrl_sr_checkout(void);
+void planar3_ctrl_sr_release(int mem);
+void planar3_ctrl_sr_incref(void);
+void planar3_ctrl_sr_decref(void);
+casadi_int planar3_ctrl_sr_n_in(void);
+casadi_int planar3_ctrl_sr_n_out(void);
+casadi_real planar3_ctrl_sr_default_in(casadi_int i);
+const char* planar3_ctrl_sr_name_in(casadi_int i);
+const char* planar3_ctrl_sr_name_out(casadi_int i);
+const casadi_int* planar3_ctrl_sr_sparsity_in(casadi_int i);
+const casadi_int* planar3_ctrl_sr_sparsity_out(casadi_int i);
+int planar3_ctrl_sr_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int planar3_ctrl_sr_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define planar3_ctrl_sr_SZ_ARG 6
+#define planar3_ctrl_sr_SZ_RES 6
+#define planar3_ctrl_sr_SZ_IW 0
+#define planar3_ctrl_sr_SZ_W 0
 void planar3_casadi_version(int* major, int* minor, int* patch);
 int planar3_casadi_int_size(void);
 int planar3_casadi_real_size(void);

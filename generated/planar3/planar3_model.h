@@ -6,7 +6,7 @@
 #include "planar3.h" /* CasADi's prototypes of the functions below */
 
 #define FBM_INPUT_HASH "sha256:0a3cdfe82bf05d627b57c1a0b25adedf79c2650be94a1d551f36d7e50269be27" /* the model file, the URDF, the tool versions */
-#define FBM_CODE_DIGEST "sha256:1a9bc4ae4290aa580072dced943745792b2224893af943f74fc7a1a2c1194bb4" /* planar3.c and planar3.h */
+#define FBM_CODE_DIGEST "sha256:911fd0c7e498e74fca09c45baa8e85252fde879ac3a8dae18995d56d5db45ea1" /* planar3.c and planar3.h */
 
 #define PLANAR3_NQ 4 /* generalised coordinates q_all = [q_b; q_m] */
 #define PLANAR3_NV 4 /* generalised velocities v_all */
@@ -90,6 +90,10 @@
 #define PLANAR3_CTRL_MC_SZ_RES 6
 #define PLANAR3_CTRL_MC_SZ_IW 0
 #define PLANAR3_CTRL_MC_SZ_W 0
+#define PLANAR3_CTRL_SR_SZ_ARG 6
+#define PLANAR3_CTRL_SR_SZ_RES 6
+#define PLANAR3_CTRL_SR_SZ_IW 0
+#define PLANAR3_CTRL_SR_SZ_W 0
 
 #define PLANAR3_SZ_ARG 6 /* the largest over all functions */
 #define PLANAR3_SZ_RES 6 /* the largest over all functions */
@@ -118,22 +122,25 @@
 #define FBM_GAIN_KVS 12 /* 1 entries */
 #define FBM_GAIN_KMC 13 /* 1 entries */
 #define FBM_GAIN_KL 14 /* 1 entries */
+#define FBM_GAIN_SR_EPS 15 /* 1 entries */
+#define FBM_GAIN_SR_LAMBDA 16 /* 1 entries */
+#define FBM_GAIN_SR_H 17 /* 1 entries */
 #define FBM_REF_P_D 0 /* 3 entries */
 #define FBM_REF_R_D 3 /* 9 entries */
 #define FBM_REF_V_D 12 /* 6 entries */
 #define FBM_REF_VDOT_D 18 /* 6 entries */
-#define FBM_NGAIN 15
+#define FBM_NGAIN 18
 #define FBM_NREF 24
 #define FBM_LAW_N_IN 6
 #define FBM_LAW_IN_Q_ALL 0 /* size 4 */
 #define FBM_LAW_IN_V_ALL 1 /* size 4 */
 #define FBM_LAW_IN_REF 2 /* size 24 */
 #define FBM_LAW_IN_MOM_HOLD 3 /* size 1 */
-#define FBM_LAW_IN_GAINS 4 /* size 15 */
+#define FBM_LAW_IN_GAINS 4 /* size 18 */
 #define FBM_LAW_IN_VDOT_B_MEAS 5 /* size 1 */
-#define FBM_LAW_IN_SIZES {4, 4, 24, 1, 15, 1}
-#define FBM_LAW_IN_OFFSETS {0, 4, 8, 32, 33, 48}
-#define FBM_LAW_IN_TOTAL 49
+#define FBM_LAW_IN_SIZES {4, 4, 24, 1, 18, 1}
+#define FBM_LAW_IN_OFFSETS {0, 4, 8, 32, 33, 51}
+#define FBM_LAW_IN_TOTAL 52
 #define FBM_LAW_N_OUT 6
 #define FBM_LAW_OUT_TAU 0 /* size 3 */
 #define FBM_LAW_OUT_QDDOT_R 1 /* size 3 */
@@ -147,9 +154,10 @@
 #define FBM_MODE_VS 0
 #define FBM_MODE_VS_OFF 1
 #define FBM_MODE_MC 2
-#define FBM_N_MODES 3
+#define FBM_MODE_SR 3
+#define FBM_N_MODES 4
 /* X(mode, law term, name) for every mode, in order */
-#define FBM_MODES(X) X(VS, ctrl_vs, "vs") X(VS_OFF, ctrl_vs_off, "vs_off") X(MC, ctrl_mc, "mc")
+#define FBM_MODES(X) X(VS, ctrl_vs, "vs") X(VS_OFF, ctrl_vs_off, "vs_off") X(MC, ctrl_mc, "mc") X(SR, ctrl_sr, "sr")
 /* X(name, value, text) for every status of the runtime */
 #define FBM_STATUSES(X) X(OK, 0, "ok") X(SATURATED, 1, "saturated") X(ERR_NULL, 16, "null pointer argument") X(ERR_NOT_INITIALISED, 17, "not initialised") X(ERR_ALREADY_INITIALISED, 18, "already initialised") X(ERR_PARAMS, 19, "invalid parameter table") X(ERR_WORK, 20, "work memory too small") X(ERR_SPARSITY, 21, "generated output not dense") X(ERR_INPUT, 22, "invalid input") X(ERR_OUTPUT, 23, "non-finite law output") X(ERR_LAYOUT, 24, "law interface differs from the generated header")
 #define FBM_STATUS_ERROR_FIRST 16

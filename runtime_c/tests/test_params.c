@@ -42,7 +42,8 @@ enum {
     K_MODEL, K_DT, K_DURATION, K_REST, K_KP, K_KD, K_KVS, K_KMC, K_INSIDE_MODE, K_ENTER, K_EXIT,
     K_A_MAX, K_D_MAX, K_T_IN, K_T_OUT, K_REPARAMETERIZE, K_REPLAN, K_MAX_DEFLECTION, K_MAX_RATE,
     K_MAX_HOLD_STEPS, K_PLANT_MAX_DEFLECTION, K_PLANT_MAX_RATE, K_INITIAL_DEFLECTION, K_MAX_ENTRIES,
-    K_KL, K_SELF_MOTION_DAMPING, K_MARGIN_IN, K_MARGIN_OUT, NKEYS
+    K_KL, K_SELF_MOTION_DAMPING, K_MARGIN_IN, K_MARGIN_OUT, K_OUTSIDE_MODE, K_SR_EPS, K_SR_LAMBDA,
+    K_SR_H, K_RETIME, K_RETIME_MARGIN, K_RETIME_MIN_RATE, K_RETIME_TIME, NKEYS
 };
 
 /* In the order of params.h. */
@@ -50,9 +51,23 @@ static const char *const KEY_NAMES[NKEYS] = {
     "model", "dt", "duration", "rest", "kp", "kd", "kvs", "kmc", "inside_mode", "enter", "exit",
     "a_max", "d_max", "t_in", "t_out", "reparameterize", "replan", "max_deflection", "max_rate",
     "max_hold_steps", "plant_max_deflection", "plant_max_rate", "initial_deflection", "max_entries",
-    "kl", "self_motion_damping", "margin_in", "margin_out"};
+    "kl", "self_motion_damping", "margin_in", "margin_out", "outside_mode", "sr_eps", "sr_lambda",
+    "sr_h", "retime", "retime_margin", "retime_min_rate", "retime_time"};
 
 static char g_value[NKEYS][256];
+
+/* "inside_mode must be one of vs, vs_off, mc, ...; got '<got>'": the modes of the generated
+ * header, listed as the parser lists them (adding a mode needs no edit here). */
+#define MODE_LIST_ITEM(mode, term, name) ", " name
+static const char MODE_NAMES_JOINED[] = FBM_MODES(MODE_LIST_ITEM);
+#undef MODE_LIST_ITEM
+
+static const char *mode_message(const char *got)
+{
+    static char out[256];
+    (void)snprintf(out, sizeof out, "inside_mode must be one of %s; got '%s'", MODE_NAMES_JOINED + 2, got);
+    return out;
+}
 
 static double kp_at(int i) { return 10.0 * (double)(i + 1); }
 static double kd_at(int i) { return 2.0 * (double)(i + 1); }
@@ -105,6 +120,14 @@ static void init_valid(void)
     (void)snprintf(g_value[K_SELF_MOTION_DAMPING], sizeof g_value[0], "after_exit");
     (void)snprintf(g_value[K_MARGIN_IN], sizeof g_value[0], "0.002");
     (void)snprintf(g_value[K_MARGIN_OUT], sizeof g_value[0], "0.004");
+    (void)snprintf(g_value[K_OUTSIDE_MODE], sizeof g_value[0], "vs");
+    (void)snprintf(g_value[K_SR_EPS], sizeof g_value[0], "2");
+    (void)snprintf(g_value[K_SR_LAMBDA], sizeof g_value[0], "3.5");
+    (void)snprintf(g_value[K_SR_H], sizeof g_value[0], "0.25");
+    (void)snprintf(g_value[K_RETIME], sizeof g_value[0], "0");
+    (void)snprintf(g_value[K_RETIME_MARGIN], sizeof g_value[0], "1.5");
+    (void)snprintf(g_value[K_RETIME_MIN_RATE], sizeof g_value[0], "0.5");
+    (void)snprintf(g_value[K_RETIME_TIME], sizeof g_value[0], "0.25");
 }
 
 typedef struct {
@@ -360,6 +383,10 @@ static int values_are_valid(const sil_params_t *p)
     ok = ok && p->ctl.max_entries == 3 && same(p->ctl.kl, 1.5) &&
          p->ctl.self_motion_damping == CTL_DAMP_AFTER_EXIT;
     ok = ok && same(p->ctl.margin_in, 0.002) && same(p->ctl.margin_out, 0.004);
+    ok = ok && p->ctl.outside_mode == CTL_MODE_VS && same(p->ctl.sr_eps, 2.0) && same(p->ctl.sr_lambda, 3.5) &&
+         same(p->ctl.sr_h, 0.25);
+    ok = ok && p->ctl.retime == 0 && same(p->ctl.retime_margin, 1.5) && same(p->ctl.retime_min_rate, 0.5) &&
+         same(p->ctl.retime_time, 0.25);
     return ok;
 }
 
@@ -412,6 +439,7 @@ static void test_valid(void)
             {K_ENTER, "margin_below"}, {K_EXIT, "margin_above"}, {K_KL, "0"},
             {K_SELF_MOTION_DAMPING, "never"}, {K_SELF_MOTION_DAMPING, "always"}, {K_MARGIN_OUT, "0.002"},
             {K_MARGIN_OUT, "1"},
+            {K_OUTSIDE_MODE, "sr"}, {K_SR_H, "1"}, {K_RETIME_MIN_RATE, "1"},
         };
         size_t i;
         for (i = 0u; i < sizeof cases / sizeof cases[0]; ++i) {
@@ -769,9 +797,9 @@ static void test_types(void)
         const char *value;
         const char *want;
     } cases[] = {
-        {K_INSIDE_MODE, "fast", "inside_mode must be one of vs, vs_off, mc; got 'fast'"},
-        {K_INSIDE_MODE, "MC", "inside_mode must be one of vs, vs_off, mc; got 'MC'"},
-        {K_INSIDE_MODE, "2", "inside_mode must be one of vs, vs_off, mc; got '2'"},
+        {K_INSIDE_MODE, "fast", NULL},
+        {K_INSIDE_MODE, "MC", NULL},
+        {K_INSIDE_MODE, "2", NULL},
         {K_INSIDE_MODE, "vs_offf", "got 'vs_offf'"},
         {K_ENTER, "sometimes",
          "enter must be one of never, base_accel, det_below, time, margin_below; got 'sometimes'"},
@@ -784,14 +812,15 @@ static void test_types(void)
     };
     size_t i;
     char name[160];
-    char want[200];
+    char want[300];
     for (i = 0u; i < sizeof cases / sizeof cases[0]; ++i) {
         size_t len = with_value(g_text, sizeof g_text, cases[i].key, cases[i].value);
+        const char *expected = cases[i].want != NULL ? cases[i].want : mode_message(cases[i].value);
         (void)snprintf(name, sizeof name, "wrong type: %s = %s", KEY_NAMES[cases[i].key], cases[i].value);
         (void)snprintf(want, sizeof want, "line %lu: %s",
-                       (unsigned long)line_of(g_text, len, KEY_NAMES[cases[i].key], 1), cases[i].want);
-        if (strncmp(cases[i].want, "got", 3u) == 0) {
-            (void)snprintf(want, sizeof want, "%s", cases[i].want);
+                       (unsigned long)line_of(g_text, len, KEY_NAMES[cases[i].key], 1), expected);
+        if (strncmp(expected, "got", 3u) == 0) {
+            (void)snprintf(want, sizeof want, "%s", expected);
         }
         (void)expect_fail(name, g_text, len, want);
     }
@@ -831,6 +860,11 @@ static void test_ranges(void)
         {K_MARGIN_IN, "0", "margin_in must be in (0, 1]"},
         {K_MARGIN_IN, "1.5", "margin_in must be in (0, 1]"},
         {K_MARGIN_OUT, "1.01", "margin_out must be in [margin_in, 1]"},
+        {K_SR_EPS, "-1", "sr_eps must be >= 0 (times the margin at the start)"},
+        {K_SR_H, "1.5", "sr_h must be in [0, 1]"},
+        {K_RETIME, "2", "retime must be 0 or 1"},
+        {K_RETIME_MIN_RATE, "0", "retime_min_rate must be in (0, 1]"},
+        {K_RETIME_TIME, "0", "retime_time must be > 0 s"},
     };
     size_t i;
     char name[160];
@@ -1088,7 +1122,7 @@ static void test_read(void)
     len = with_value(g_text, sizeof g_text, K_INSIDE_MODE, "fast");
     check(write_file(path, g_text, len) == 0, "read: bad file written", NULL);
     rc = sil_params_read(path, &out, err, sizeof err);
-    check(rc == -1 && strstr(err, "inside_mode must be one of vs, vs_off, mc; got 'fast'") != NULL,
+    check(rc == -1 && strstr(err, mode_message("fast")) != NULL,
           "read: parse error passed through", err);
     /* Empty file. */
     check(write_file(path, "", 0u) == 0, "read: empty file written", NULL);
