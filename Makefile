@@ -37,9 +37,11 @@ STATIC_LIBS := $(foreach m,$(MODELS),build/$(m)/lib$(m).a)
 SIL_EXES := $(foreach m,$(MODELS),build/$(m)/fbm_sil)
 CTEST_EXES := $(foreach m,$(MODELS),$(foreach t,$(CTESTS),build/$(m)/tests/$(t)))
 MANIFESTS := $(foreach m,$(MODELS),generated/$(m)/manifest.json)
-# The paper's six simulations and the two other versions of Sim. B (the report reads their logs).
+# The paper's six simulations, the two other versions of Sim. B and the switching-free law on the
+# paper's paths (the report reads their logs).
 PAPER_SCENARIOS := planar3/slow_vs planar3/slow_vs_off planar3/fast_vs_off planar3/fast_mc \
-	jemrms_sfa/sim_a jemrms_sfa/sim_b jemrms_sfa/sim_b_printed jemrms_sfa/sim_b_auto
+	jemrms_sfa/sim_a jemrms_sfa/sim_b jemrms_sfa/sim_b_printed jemrms_sfa/sim_b_auto \
+	planar3/slow_sr planar3/fast_sr planar3/fast_sr_retime jemrms_sfa/sim_sr
 PAPER_LOGS := $(PAPER_SCENARIOS:%=out/%.json)
 
 .PHONY: setup generate runtime ctests test test-py demo clean help path-scan sim simulate report analyze

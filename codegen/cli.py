@@ -68,11 +68,18 @@ def _cmd_report(args):
     from .paths import relative
     from .paper.report import write_report
 
+    from .logs import load_run
+    from .paper.outcomes import BEYOND_SCENARIOS, beyond_the_paper
+
     path, results = write_report(analysis=OUT_ANALYSIS)
-    width = max(len(o.key) for o in results)
+    beyond = beyond_the_paper({ref: load_run(ref) for ref in BEYOND_SCENARIOS})
+    width = max(len(o.key) for o in results + beyond)
     for o in results:
         print(f"  {'pass' if o.passed else 'FAIL'}  {o.key.ljust(width)}  {o.measured}")
     print(f"{sum(o.passed for o in results)} of {len(results)} outcomes of the paper reproduced")
+    for o in beyond:
+        print(f"  {'pass' if o.passed else 'FAIL'}  {o.key.ljust(width)}  {o.measured}")
+    print(f"{sum(o.passed for o in beyond)} of {len(beyond)} claims of the switching-free law (ours) hold")
     print(f"report: {relative(path)}")
 
 

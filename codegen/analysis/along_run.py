@@ -135,6 +135,28 @@ def _summary(points, mode):
     }
 
 
+def _frozen_growth(points):
+    """Per group of poles, along the run in the logged mode: the largest real part and
+    ``G = exp(integral of max(Re, 0) dt)``, what the frozen loop's worst pole would amplify a
+    perturbation by if it held its frozen value at every instant (a marginal pole counts as 0).
+    Not a proof of instability or of stability: a measure of how much and how long the frozen
+    loop is unstable (docs/analysis.md)."""
+    if len(points) < 2:
+        return None
+    t = np.array([p["t"] for p in points])
+    out = {}
+    for g in GROUPS:
+        re = np.array([_active(p)["abscissa_by_group"][g] or 0.0 for p in points])
+        tol = np.array([_active(p)["marginal_tol"] for p in points])
+        integral = float(np.trapezoid(np.where(re > tol, re, 0.0), t))
+        out[g] = {"max_re": float(re.max()), "integral": integral, "factor": float(np.exp(integral))}
+    return out
+
+
+def _active(point):
+    return point["modes"][point["mode"]]
+
+
 def _bode(sys, k, omega):
     """Frequency response from the base force disturbance to the base deflection."""
     sub = sys[[f for f in range(k)], [sys.ninputs - k + j for j in range(k)]]
@@ -351,6 +373,7 @@ def analyze(ref, out_dir=OUT_DIR, *, log_dir=None, points=DEFAULT_POINTS, bode_t
             "marginal_rel": MARGINAL_REL, "zeta_min": zeta_min,
         },
         "summary": {m: _summary(recs, m) for m in MODES} if recs else None,
+        "frozen_growth": _frozen_growth(recs),
         "self_motion": {"summary": _self_motion_summary(self_motion, kl), "points": self_motion},
         "points": recs,
         "bode": _frequency_responses(recs, run, bode_times, model.k),

@@ -28,6 +28,10 @@ def _print_summary(result):
               f"{when(un['base']['first'])}; tip: first unstable {when(un['tip']['first'])}; "
               f"self-motion: largest Re {self_max:.3g} 1/s "
               f"at {g['self']['t']:.3f} s")
+    growth = result.get("frozen_growth")
+    if growth:
+        print("  frozen growth in the logged mode (exp of the integral of max(Re, 0)): "
+              + "; ".join(f"{g} x{x['factor']:.3g} (largest Re {x['max_re']:.3g} 1/s)" for g, x in growth.items()))
     sm = result["self_motion"]["summary"]
     for phase in ("before_exit", "after_exit"):
         cells = []

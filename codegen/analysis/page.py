@@ -54,6 +54,13 @@ def _scenario_html(r):
         parts.append("</table>")
     else:
         parts.append("<p>No mode switch in this run.</p>")
+    growth = r.get("frozen_growth")
+    if growth:
+        parts.append("<table><tr><th>in the logged mode, per group of poles</th><th>largest Re (1/s)</th>"
+                     "<th>frozen growth exp(&int; max(Re, 0) dt)</th></tr>")
+        for g, x in growth.items():
+            parts.append(f"<tr><td>{g}</td><td>{x['max_re']:.3g}</td><td>{x['factor']:.3g}</td></tr>")
+        parts.append("</table>")
     sm = r.get("self_motion", {}).get("summary")
     if sm:
         def cell(x):

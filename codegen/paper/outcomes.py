@@ -165,6 +165,49 @@ def jemrms_sim_b(run):
     ]
 
 
+def _sr_run_ok(run):
+    """Completed, never switched, final tip error under 1 mm, no torque clamped."""
+    m = run.metrics
+    return (_completed(run) and m["mode_switches"] == 0 and m["final_tip_error"] < 1e-3
+            and m["saturations"] == 0)
+
+
+def _beyond(key, sr, best, ratio, model, paper_text, tip_reference=None):
+    """One claim of the switching-free law: its run ``sr`` against the paper's best mode ``best``
+    on the same path: peak base deflection at most ``ratio`` times, peak tip error at most twice
+    that of ``tip_reference`` (``best`` by default), and a clean run (:func:`_sr_run_ok`)."""
+    tip_reference = tip_reference or best
+    d_sr, d_best = peak_deflection(sr, model), peak_deflection(best, model)
+    e_sr, e_ref = sr.metrics["max_tip_error"], tip_reference.metrics["max_tip_error"]
+    passed = _sr_run_ok(sr) and d_sr <= ratio * d_best and e_sr <= 2.0 * e_ref
+    measured = (f"{sr.metrics['status']}, {sr.metrics['mode_switches']} switches, "
+                f"{sr.metrics['saturations']} saturated steps; peak deflection {d_sr:.3g} vs {d_best:.3g} "
+                f"({best.ref.split('/')[1]}) = {d_sr / d_best:.2f} x (at most {ratio:.3g} x); peak tip error "
+                f"{e_sr * 1e3:.3g} mm vs {e_ref * 1e3:.3g} mm ({tip_reference.ref.split('/')[1]})")
+    return Outcome(key, (sr.ref, best.ref), paper_text, measured, passed)
+
+
+def beyond_the_paper(runs):
+    """The switching-free law against the paper's best mode on each path (ours; docs/design.md)."""
+    planar, jemrms = load_model("planar3"), load_model("jemrms_sfa")
+    return [
+        _beyond("sr_slow", runs["planar3/slow_sr"], runs["planar3/slow_vs_off"], 0.7, planar,
+                "slow path, no switching: peak deflection <= 0.7 x the paper's best mode (VS off)"),
+        _beyond("sr_fast", runs["planar3/fast_sr"], runs["planar3/fast_vs_off"], 1.0 / 3.0, planar,
+                "fast path, no switching: peak deflection <= 1/3 x VS off"),
+        _beyond("sr_fast_retime", runs["planar3/fast_sr_retime"], runs["planar3/fast_mc"], 1.0, planar,
+                "fast path with the path-timing slack: peak deflection <= the paper's MC (which gives up the tip's "
+                "x and re-times the path)"),
+        _beyond("sr_jemrms", runs["jemrms_sfa/sim_sr"], runs["jemrms_sfa/sim_b"], 0.3, jemrms,
+                "JEMRMS/SFA, no switching: peak macro deflection <= 0.3 x Sim. B (MC with the self-motion damping)"),
+    ]
+
+
+#: The scenarios :func:`beyond_the_paper` reads.
+BEYOND_SCENARIOS = ("planar3/slow_sr", "planar3/slow_vs_off", "planar3/fast_sr", "planar3/fast_vs_off",
+                    "planar3/fast_sr_retime", "planar3/fast_mc", "jemrms_sfa/sim_sr", "jemrms_sfa/sim_b")
+
+
 def sim_b_reason(printed, extended, auto):
     """One paragraph: why the printed equations fail Sim. B and the extended law passes."""
     pm, em, am = printed.metrics, extended.metrics, auto.metrics
@@ -193,8 +236,9 @@ CHECKS = (
 )
 
 #: Every scenario the outcomes read.
-SCENARIOS = tuple(dict.fromkeys(r for refs, _, variants in CHECKS
-                                for r in refs + tuple(v for _, vr in variants for v in vr)))
+SCENARIOS = tuple(dict.fromkeys([r for refs, _, variants in CHECKS
+                                 for r in refs + tuple(v for _, vr in variants for v in vr)]
+                                + list(BEYOND_SCENARIOS)))
 
 
 def evaluate(runs):

@@ -26,7 +26,17 @@ COMPARISONS = (
     ("JEMRMS/SFA Sim. B: the printed equations, the self-motion damping (ours) and automatic switching (ours)",
      ("jemrms_sfa/sim_b_printed", "jemrms_sfa/sim_b", "jemrms_sfa/sim_b_auto"), "jemrms", "fig_jemrms_sim_b"),
 )
-SCENARIOS = tuple(dict.fromkeys([ref for _, refs, _, _ in COMPARISONS for ref in refs] + list(outcomes.SCENARIOS)))
+#: The switching-free law beside the paper's best mode on each path (ours).
+BEYOND_COMPARISONS = (
+    ("Beyond the paper, the slow path: VS off near the singularity vs the switching-free law",
+     ("planar3/slow_vs_off", "planar3/slow_sr"), "planar", "fig_sr_slow"),
+    ("Beyond the paper, the fast path: MC vs the switching-free law, without and with its path-timing slack",
+     ("planar3/fast_mc", "planar3/fast_sr", "planar3/fast_sr_retime"), "planar", "fig_sr_fast"),
+    ("Beyond the paper, JEMRMS/SFA: Sim. B (MC, self-motion damping) vs the switching-free law",
+     ("jemrms_sfa/sim_b", "jemrms_sfa/sim_sr"), "jemrms", "fig_sr_jemrms"),
+)
+SCENARIOS = tuple(dict.fromkeys([ref for _, refs, _, _ in COMPARISONS + BEYOND_COMPARISONS for ref in refs]
+                                + list(outcomes.SCENARIOS)))
 SNAPSHOT_TIMES = (0.0, 2.0, 4.0, 6.0, 8.0)
 
 _CSS = """body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}
@@ -45,7 +55,7 @@ def make_figures(runs, out_dir=OUT_DIR):
     """Draw every figure of the report; return {name: PNG path}."""
     folder = Path(out_dir) / "figures"
     made = {}
-    for title, refs, kind, name in COMPARISONS:
+    for title, refs, kind, name in COMPARISONS + BEYOND_COMPARISONS:
         made[name] = figures.save(_figure(kind, [runs[r] for r in refs], title), folder / name)
     made["fig_singularity_locus"] = figures.save(
         figures.singularity_snapshots(runs["planar3/slow_vs_off"], SNAPSHOT_TIMES), folder / "fig_singularity_locus")
@@ -94,8 +104,63 @@ def _side_by_side(items):
     return _table(head, rows)
 
 
+def _header(results):
+    passed = sum(o.passed for o in results)
+    return [f"<!DOCTYPE html><html><head><meta charset='utf-8'><meta name='viewport' "
+            f"content='width=device-width, initial-scale=1'><title>Reaction control report</title>"
+            f"<style>{_CSS}</style></head><body>",
+            "<h1>Hara, Sato, Kanamiya (2012) reproduced: the paper's six simulations</h1>",
+            f"<p>Generated C controllers and the fixed-step C runtime (software in the loop, RK4 plant "
+            f"at the control step). codegen {__version__}, CasADi {ca.__version__}, Pinocchio "
+            f"{pin.__version__}. Outcomes reproduced: <b>{passed} of {len(results)}</b>.</p>"]
+
+
+def _outcomes_section(results, runs):
+    return ["<h2>The paper's outcomes against ours</h2>",
+            _table(("paper", "measured here", "result"), _outcome_rows(results)),
+            "<h2>Sim. B: the printed equations beside the extended law</h2>",
+            _side_by_side(results),
+            f"<p>{html.escape(outcomes.sim_b_reason(runs['jemrms_sfa/sim_b_printed'], runs['jemrms_sfa/sim_b'], runs['jemrms_sfa/sim_b_auto']))}</p>",
+            "<p>The planar outcomes are reproduced by the printed equations themselves; the planar "
+            "scenarios keep them (models/planar3/README.md gives the measured effect of the damping "
+            "there).</p>",
+            "<p>How each quantity is measured: <code>codegen/paper/outcomes.py</code> (module docstring) and "
+            "<code>docs/outcomes.md</code>. Shaded: the neighbourhood of the dynamic singularity (red: first "
+            "run of a figure, blue: second, green: third).</p>"]
+
+
+def _comparison(title, refs, name, runs, items):
+    return [f"<h2>{html.escape(title)}</h2>", f"<img src='figures/{name}.png' alt='{name}'>",
+            f"<p><a href='figures/{name}.svg'>SVG</a></p>", _metrics_table([runs[r] for r in refs]),
+            _table(("claim", "measured here", "result"), _outcome_rows(items))]
+
+
+def _beyond_section(runs):
+    """The switching-free law (ours): its claims, its comparisons, and its closed form against
+    the reference QP with the torque limits along each of its runs."""
+    from ..reference.qp import compare_along_run
+
+    claims = outcomes.beyond_the_paper(runs)
+    parts = ["<h2>Beyond the paper: one law through the singularity, no switching</h2>",
+             "<p>The switching-free law (<code>ctrl_sr</code>, docs/design.md): the tip with strict priority, the "
+             "reaction through a damped inverse whose damping rises as the reaction margin falls, the "
+             "self-motion damped on what the reaction leaves. No neighbourhood, no hand-set time, no re-plan.</p>",
+             _table(("claim", "measured here", "result"), _outcome_rows(claims))]
+    for title, refs, _, name in BEYOND_COMPARISONS:
+        parts += _comparison(title, refs, name, runs, [o for o in claims if set(o.scenarios) <= set(refs)])
+    rows = []
+    for ref in ("planar3/slow_sr", "planar3/fast_sr", "planar3/fast_sr_retime", "jemrms_sfa/sim_sr"):
+        c = compare_along_run(runs[ref], load_scenario(ref), every=100)
+        rows.append((ref, str(c["rows"]), f"{c['max_rel_diff']:.2g}", str(c["binding_rows"]),
+                     f"{c['max_torque_ratio']:.3g}", f"{c['max_tip_residual']:.2g}"))
+    parts += ["<h3>The closed form against the reference QP (Clarabel) with the torque limits</h3>",
+              _table(("run", "rows compared", "largest relative difference of qddot", "rows with a binding limit",
+                      "largest torque / limit", "QP tip residual"), rows)]
+    return parts
+
+
 def write_report(out_dir=OUT_DIR, analysis=None):
-    """Draw the figures and write ``out_dir/report.html`` from the logs of the six runs.
+    """Draw the figures and write ``out_dir/report.html`` from the logs of the runs.
 
     Parameters
     ----------
@@ -113,33 +178,14 @@ def write_report(out_dir=OUT_DIR, analysis=None):
     runs = {ref: load_run(ref, out_dir) for ref in SCENARIOS}
     make_figures(runs, out_dir)
     results = outcomes.evaluate(runs)
-    passed = sum(o.passed for o in results)
-    parts = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>Reaction control report</title>"
-             f"<style>{_CSS}</style></head><body>",
-             "<h1>Hara, Sato, Kanamiya (2012) reproduced: the paper's six simulations</h1>",
-             f"<p>Generated C controllers and the fixed-step C runtime (software in the loop, RK4 plant "
-             f"at the control step). codegen {__version__}, CasADi {ca.__version__}, Pinocchio "
-             f"{pin.__version__}. Outcomes reproduced: <b>{passed} of {len(results)}</b>.</p>",
-             "<h2>The paper's outcomes against ours</h2>",
-             _table(("paper", "measured here", "result"), _outcome_rows(results)),
-             "<h2>Sim. B: the printed equations beside the extended law</h2>",
-             _side_by_side(results),
-             f"<p>{html.escape(outcomes.sim_b_reason(runs['jemrms_sfa/sim_b_printed'], runs['jemrms_sfa/sim_b'], runs['jemrms_sfa/sim_b_auto']))}</p>",
-             "<p>The planar outcomes are reproduced by the printed equations themselves; the planar "
-             "scenarios keep them (models/planar3/README.md gives the measured effect of the damping "
-             "there).</p>",
-             "<p>How each quantity is measured: <code>codegen/paper/outcomes.py</code> (module docstring) and "
-             "<code>docs/outcomes.md</code>. Shaded: the neighbourhood of the dynamic singularity (red: first "
-             "run of a figure, blue: second, green: third).</p>"]
+    parts = _header(results) + _outcomes_section(results, runs)
     for title, refs, _, name in COMPARISONS:
-        mine = [o for o in results if set(o.scenarios) <= set(refs)]
-        parts += [f"<h2>{html.escape(title)}</h2>", f"<img src='figures/{name}.png' alt='{name}'>",
-                  f"<p><a href='figures/{name}.svg'>SVG</a></p>", _metrics_table([runs[r] for r in refs]),
-                  _table(("paper", "measured here", "result"), _outcome_rows(mine))]
+        parts += _comparison(title, refs, name, runs, [o for o in results if set(o.scenarios) <= set(refs)])
     parts += ["<h2>The dynamic-singularity locus along the slow path (Fig. 4)</h2>",
               "<img src='figures/fig_singularity_locus.png' alt='locus'>",
               "<p>Computed from the generated <code>planar3_detA</code> and <code>planar3_tip</code>: the tip "
               "positions where det A = 0 with the first joint at its current angle.</p>"]
+    parts += _beyond_section(runs)
     if analysis is not None and Path(analysis).is_file():
         link = Path(analysis).resolve().relative_to(out_dir.resolve()).as_posix()
         parts.append(f"<h2>Stability analysis</h2><p>Linearised closed loop along the runs, switching "

@@ -133,48 +133,56 @@ class ReferenceController:
             ``tau``, ``qddot_r``, ``vdot_b``, ``detA``, ``margin``, ``momentum``.
         """
         model, k = self.model, self.model.k
-        q, v = np.asarray(q, float), np.asarray(v, float)
-        M = self._mass(q)
-        H_b, H_bm, H_m = M[:k, :k], M[:k, k:], M[k:, k:]
-        b = pin.rnea(self.pm, self.data, q, v, np.zeros(self.pm.nv))
-        J_w, drift, R_b, p, R = self._kinematics(q, v)
-        to_base = _blockdiag(R_b.T)
-        J_e = (to_base @ J_w[:, k:])[self.rows]
-        J_eb = (to_base @ J_w[:, :k])[self.rows]
-        Vdot_r = self._resolved_acceleration(ref, gains, p, R, J_w @ v)
-        Vdot_r = (to_base @ Vdot_r)[self.rows]
-        Hbmdot_qdot = self._Mdot(q, v)[:k, k:] @ v[k:]
-        A = np.vstack([J_e, H_bm])
-        detA = np.linalg.det(A) if A.shape[0] == A.shape[1] else np.linalg.det(A @ A.T)
-        P = np.eye(model.n) - np.linalg.pinv(J_e) @ J_e
-        margin = k / (np.linalg.norm(H_bm) * np.linalg.norm(np.linalg.pinv(H_bm @ P, rcond=1e-15)))
-        L_mom = self.momentum_map(q) @ v[k:]
-
-        if model.control.base_acceleration == "neglect":
-            drift_still = (to_base @ self._drift_still_base(q, v))[self.rows]
-        context = dict(q=q, v=v, J_e=J_e, H_bm=H_bm, Hbmdot_qdot=Hbmdot_qdot, detA=detA,
-                       gains=gains, mom_hold=np.atleast_1d(mom_hold), L_mom=L_mom, R_b=R_b)
+        c = self.quantities(q, v, ref, gains)
+        c.update(mom_hold=np.atleast_1d(mom_hold), L_mom=self.momentum_map(c["q"]) @ c["v"][k:])
 
         def qddot_of(vdot_b):
             if model.control.base_acceleration == "neglect":
-                rhs = Vdot_r - drift_still
+                rhs = c["Vdot_r"] - c["drift_still"]
             else:
-                rhs = Vdot_r - (to_base @ drift)[self.rows] - J_eb @ vdot_b
-            return self._qddot(mode, rhs, context)
+                rhs = c["Vdot_r"] - c["drift"] - c["J_eb"] @ vdot_b
+            return self._qddot(mode, rhs, c)
 
         if model.control.base_acceleration == "model":
             g0 = qddot_of(np.zeros(k))
             G = np.column_stack([qddot_of(e) - g0 for e in np.eye(k)])
-            spring = model.base_damping * v[:k] + model.base_stiffness * (q[:k] - model.q_rest[:k])
-            vdot_b = np.linalg.solve(H_b + H_bm @ G, -(H_bm @ g0 + b[:k] + spring))
+            vdot_b = np.linalg.solve(c["H_b"] + c["H_bm"] @ G, -(c["H_bm"] @ g0 + c["c_b"] + c["spring"]))
         elif model.control.base_acceleration == "delayed":
             vdot_b = np.atleast_1d(np.asarray(vdot_b_meas, float))
         else:
             vdot_b = np.zeros(k)
         qddot_r = qddot_of(vdot_b)
-        tau = H_m @ qddot_r + b[k:] + model.arm_damping * v[k:] + H_bm.T @ vdot_b
-        return {"tau": tau, "qddot_r": qddot_r, "vdot_b": vdot_b, "detA": detA, "margin": margin,
-                "momentum": L_mom}
+        return {"tau": self.torque(c, qddot_r, vdot_b), "qddot_r": qddot_r, "vdot_b": vdot_b,
+                "detA": c["detA"], "margin": c["margin"], "momentum": c["L_mom"]}
+
+    def torque(self, c, qddot, vdot_b):
+        """Computed torque, eq. 17, from the :meth:`quantities` ``c``."""
+        return c["H_m"] @ qddot + c["c_m"] + self.model.arm_damping * c["v"][self.model.k:] + c["H_bm"].T @ vdot_b
+
+    def quantities(self, q, v, ref, gains):
+        """What every law needs at a state, numerically: the blocks of ``M``, the bias, ``J_e``
+        and the base columns ``J_eb`` (task rows, ``je_frame``), the resolved acceleration, the
+        tip's drift, ``Hdot_bm qdot``, ``P_Je``, ``det A``, the reaction margin, the spring."""
+        model, k = self.model, self.model.k
+        q, v = np.asarray(q, float), np.asarray(v, float)
+        M = self._mass(q)
+        H_bm = M[:k, k:]
+        b = pin.rnea(self.pm, self.data, q, v, np.zeros(self.pm.nv))
+        J_w, drift, R_b, p, R = self._kinematics(q, v)
+        to_base = _blockdiag(R_b.T)
+        J_e = (to_base @ J_w[:, k:])[self.rows]
+        A = np.vstack([J_e, H_bm])
+        P = np.eye(model.n) - np.linalg.pinv(J_e) @ J_e
+        c = dict(q=q, v=v, H_b=M[:k, :k], H_bm=H_bm, H_m=M[k:, k:], c_b=b[:k], c_m=b[k:], J_e=J_e,
+                 J_eb=(to_base @ J_w[:, :k])[self.rows], drift=(to_base @ drift)[self.rows],
+                 Vdot_r=(to_base @ self._resolved_acceleration(ref, gains, p, R, J_w @ v))[self.rows],
+                 Hbmdot_qdot=self._Mdot(q, v)[:k, k:] @ v[k:], P=P, gains=gains, R_b=R_b,
+                 detA=np.linalg.det(A) if A.shape[0] == A.shape[1] else np.linalg.det(A @ A.T),
+                 margin=k / (np.linalg.norm(H_bm) * np.linalg.norm(np.linalg.pinv(H_bm @ P, rcond=1e-15))),
+                 spring=model.base_damping * v[:k] + model.base_stiffness * (q[:k] - model.q_rest[:k]))
+        if model.control.base_acceleration == "neglect":
+            c["drift_still"] = (to_base @ self._drift_still_base(q, v))[self.rows]
+        return c
 
     def _resolved_acceleration(self, ref, gains, p, R, V_e):
         ref = np.asarray(ref, float)
@@ -197,12 +205,12 @@ class ReferenceController:
                 [rhs[keep], F_r - self.momentum_map_dot_qdot(c["q"], c["v"])])
         qddot = J_pinv @ rhs
         if mode == "sr":
-            return qddot + self._sr_null_space(c, J_pinv)
+            return qddot + self._sr_null_space(c)
         if mode == "vs":
             w = c["gains"][g["kvs"]] * c["v"][:k] - c["Hbmdot_qdot"]
             if model.control.zeta == "eq37":
                 w = w + c["H_bm"] @ J_pinv @ self._Je_dot_qdot(c["q"], c["v"], c["R_b"])
-            P = np.eye(model.n) - J_pinv @ c["J_e"]
+            P = c["P"]
             if model.control.nullspace == "beta_n":
                 qddot = qddot + self._cofactor_null_vector(c["J_e"]) * (w / c["detA"])
             else:
@@ -210,22 +218,27 @@ class ReferenceController:
             qddot = qddot - c["gains"][g["kl"]] * (P @ c["v"][k:])  # self-motion damping (ours)
         return qddot
 
-    def _sr_null_space(self, c, J_pinv):
-        """The switching-free law's null-space term from its definition: the projector formed,
-        the damping from numpy's SVD of ``H_bm P_Je`` (the margin ``k / (|H|_F |B^+|_F)``)."""
+    def sr_objective(self, c):
+        """The switching-free law's reaction problem at a state: ``(B, w, lam2, target)``, whose
+        null-space acceleration ``x = P_Je qddot`` minimises
+        ``|B x - w|^2 + lam2 |x - target|^2`` with ``B = H_bm P_Je``, ``w = K_vs v_b - h Hdot_bm qdot``,
+        ``target = -K_L P_Je qdot`` (the self-motion damping) and ``lam2`` the damping of the margin
+        rule, written from its definition (the margin from numpy's SVD of ``B``)."""
         model, k = self.model, self.model.k
         g = gain_slices(model)
-        P = np.eye(model.n) - J_pinv @ c["J_e"]
-        H = c["H_bm"]
-        B = H @ P
-        margin = k / (np.linalg.norm(H) * np.linalg.norm(np.linalg.pinv(B, rcond=1e-15)))
+        H, P = c["H_bm"], c["P"]
         eps, lam = c["gains"][g["sr_eps"]][0], c["gains"][g["sr_lambda"]][0]
-        x = margin / eps if eps > 0 else np.inf
+        x = c["margin"] / eps if eps > 0 else np.inf
         lam2 = (lam * np.linalg.norm(H)) ** 2 * ((1 - x * x) ** 2 if x < 1 else 0.0)
-        B_sharp = B.T @ np.linalg.inv(B @ B.T + lam2 * np.eye(k))
-        qdot = c["v"][k:]
         w = c["gains"][g["kvs"]] * c["v"][:k] - c["gains"][g["sr_h"]] * c["Hbmdot_qdot"]
-        return B_sharp @ w - c["gains"][g["kl"]][0] * (P - B_sharp @ B) @ qdot
+        return H @ P, w, lam2, -c["gains"][g["kl"]][0] * (P @ c["v"][k:])
+
+    def _sr_null_space(self, c):
+        """The switching-free law's null-space term: the minimiser of :meth:`sr_objective` in
+        the range of ``P_Je``, ``B^# w - K_L (P - B^# B) qdot`` with ``B^# = B^T (B B^T + lam2)^-1``."""
+        B, w, lam2, target = self.sr_objective(c)
+        B_sharp = B.T @ np.linalg.inv(B @ B.T + lam2 * np.eye(self.model.k))
+        return B_sharp @ w + (c["P"] - B_sharp @ B) @ target
 
     @staticmethod
     def _cofactor_null_vector(J):
