@@ -44,7 +44,7 @@ PAPER_SCENARIOS := planar3/slow_vs planar3/slow_vs_off planar3/fast_vs_off plana
 	planar3/slow_sr planar3/fast_sr planar3/fast_sr_retime jemrms_sfa/sim_sr
 PAPER_LOGS := $(PAPER_SCENARIOS:%=out/%.json)
 
-.PHONY: setup generate runtime ctests test test-py demo clean help path-scan sim simulate report analyze
+.PHONY: setup generate runtime ctests test test-py demo clean help path-scan sim simulate report analyze sweep
 
 help:
 	@echo "make setup     venv, Python packages, the Pinocchio-CasADi bridge (once)"
@@ -57,6 +57,7 @@ help:
 	@echo "make simulate  the paper's six scenarios and the other two versions of Sim. B (logs in out/)"
 	@echo "make analyze   linearised stability analysis along those runs (out/analysis/)"
 	@echo "make report    figures and out/report.html from those logs"
+	@echo "make sweep     the paper's switching and the switching-free law on 20 paths per model (docs/sweep.md)"
 	@echo "make demo      set-up, generation, build, the runs, analysis, figures, report (default target)"
 
 setup: $(SETUP_STAMP) $(BRIDGE)
@@ -115,6 +116,11 @@ out/$(1).json: models/$(dir $(1))scenarios/$(notdir $(1)).toml build/$(dir $(1))
 	$(FBM) simulate $(1)
 endef
 $(foreach s,$(PAPER_SCENARIOS),$(eval $(call scenario_rule,$(s))))
+
+# The path sweep (docs/sweep.md): 20 paths per model, the paper's switching and the switching-free
+# law on each (a few minutes; not part of test).
+sweep: runtime
+	$(FBM) sweep $(MODELS) --markdown docs/sweep.md
 
 path-scan: runtime
 	@for m in $(MODELS); do echo "== det A along the path of $$m"; $(FBM) path-scan $$m; done

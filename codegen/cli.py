@@ -1,9 +1,11 @@
-"""The ``fbm`` command line: build the bridge, generate C, scan a path, simulate, report."""
+"""The ``fbm`` command line: build the bridge, generate C, scan a path, simulate, sweep paths, analyse,
+report."""
 
 from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 from .errors import BridgeError, ModelError
 from .paths import OUT_DIR
@@ -49,6 +51,43 @@ def _cmd_run_scan(args):
     from .sim.scan import format_run_table, scan_run
 
     print(format_run_table(scan_run(args.scenario, every=args.every)))
+
+
+def _positive_int(text):
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive whole number, got '{text}'")
+    return value
+
+
+def _cmd_sweep(args):
+    from .sim.sweep import format_markdown, sweep
+
+    sections = []
+    for model in args.models:
+        print(f"== sweep {model}: {args.paths} paths, seed {args.seed}", flush=True)
+        sections.append(format_markdown(sweep(model, count=args.paths, seed=args.seed, out_dir=args.out)))
+        print(sections[-1], flush=True)
+    if args.markdown:
+        Path(args.markdown).write_text(SWEEP_PAGE + "\n".join(sections))
+        print(f"written: {args.markdown}")
+
+
+#: The head of the page `fbm sweep --markdown` writes (docs/sweep.md by `make sweep`).
+SWEEP_PAGE = """# The path sweep: the paper's switching and the switching-free law on other paths
+
+Written by `make sweep` (`fbm sweep planar3 jemrms_sfa --markdown docs/sweep.md`); do not edit.
+Straight tip paths drawn with a fixed seed through or near the dynamic singularity
+(`codegen/sim/sweep.py` says how), each run with the paper's switching as the shipped scenarios
+set it (their hand-set times and thresholds: they were tuned for the paper's path) and with the
+switching-free law, with the paper's durations. A cell is the peak base deflection (m or rad) /
+the peak tip error / the peak torque over its limit of a run that completes (final tip error
+under 1 mm), or how and when it ended otherwise.
+
+"""
 
 
 def _cmd_simulate(args):
@@ -114,6 +153,15 @@ def build_parser():
                    help="<model>/<name> (models/<model>/scenarios/<name>.toml), or <model> for all")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(run=_cmd_simulate)
+
+    p = sub.add_parser("sweep", help="straight tip paths through or near the singularity, each run with the "
+                                     "paper's switching and with the switching-free law")
+    p.add_argument("models", nargs="+", metavar="MODEL")
+    p.add_argument("--paths", type=_positive_int, default=20, help="paths per model (default: 20)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the paths (default: 0)")
+    p.add_argument("--out", type=Path, default=OUT_DIR, help="output folder (default: out/); runs in <out>/sweep/")
+    p.add_argument("--markdown", type=Path, default=None, help="also write the tables to this file")
+    p.set_defaults(run=_cmd_sweep)
 
     p = sub.add_parser("report", help="figures and out/report.html from the logs of the paper's scenarios and the versions of Sim. B")
     p.set_defaults(run=_cmd_report)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -73,9 +74,13 @@ def load_run(ref, out_dir=OUT_DIR):
     if names != metrics["columns"]:
         raise LogError(f"{csv}: its columns are not the ones {meta.name} lists: run `fbm simulate {ref}` again")
     try:
-        data = np.loadtxt(csv, delimiter=",", skiprows=1, ndmin=2)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # a log of the metrics only has no rows
+            data = np.loadtxt(csv, delimiter=",", skiprows=1, ndmin=2)
     except ValueError as e:
         raise LogError(f"{csv} is not a complete log ({e}): run `fbm simulate {ref}` again") from e
+    if data.size == 0:
+        data = np.empty((0, len(names)))
     if data.shape[1] != len(names):
         raise LogError(f"{csv} has {data.shape[1]} values per row for {len(names)} columns")
     columns = {name: data[:, i] for i, name in enumerate(names)}

@@ -3,6 +3,7 @@ parameter file of the C runtime (the format documented in ``runtime_c/params.h``
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import tomllib
 from dataclasses import dataclass
@@ -26,7 +27,10 @@ _SCHEMA = {
     "limits": {"max_deflection", "max_rate", "max_hold_steps", "plant_max_deflection",
                "plant_max_rate"},
     "initial": {"deflection"},
+    "path": {"direction", "length", "start"},
 }
+#: Sections and keys a scenario may leave out: its path is the model's unless it says otherwise.
+_OPTIONAL = {"": {"path"}, "path": {"direction", "length", "start"}}
 
 
 class ScenarioError(ModelFileError):
@@ -47,6 +51,20 @@ class Scenario:
     def ref(self):
         """``<model>/<name>``."""
         return f"{self.model.name}/{self.name}"
+
+    def with_params(self, name, **changes):
+        """A copy named ``name`` with some runtime parameters changed (the keys of
+        :attr:`params`; lists as arrays), checked as a scenario file would be."""
+        unknown = sorted(set(changes) - set(self.params))
+        if unknown:
+            raise ScenarioError(f"unknown parameter {unknown[0]!r}; expected one of {sorted(self.params)}")
+        params = dict(self.params)
+        for key, value in changes.items():
+            params[key] = np.asarray(value, float) if isinstance(self.params[key], np.ndarray) else value
+        if "path_direction" in changes:
+            params["path_direction"] = params["path_direction"] / np.linalg.norm(params["path_direction"])
+        _check_consistency(self.model, params)
+        return dataclasses.replace(self, name=name, params=params)
 
     def law_gains(self, exited=False, start_margin=1.0):
         """The control laws' ``gains`` input as the runtime packs it
@@ -125,7 +143,7 @@ def _check_keys(table, section):
     unknown = sorted(set(table) - allowed)
     if unknown:
         raise ScenarioError(f"unknown key {unknown[0]!r} in {where}; expected {sorted(allowed)}")
-    missing = sorted(allowed - set(table))
+    missing = sorted(allowed - set(table) - _OPTIONAL.get(section, set()))
     if missing:
         raise ScenarioError(f"missing key {missing[0]!r} in {where}")
 
@@ -163,6 +181,7 @@ def load_scenario(ref):
     except tomllib.TOMLDecodeError as e:
         raise ScenarioError(f"{path}: malformed TOML: {e}") from e
     _check_keys(doc, "")
+    doc.setdefault("path", {})
     for section in _SCHEMA:
         if section:
             if not isinstance(doc[section], dict):
@@ -208,12 +227,31 @@ def load_scenario(ref):
         "retime_margin": _number(mo, "motion", "retime_margin", 0.0, strict_low=True),
         "retime_min_rate": _number(mo, "motion", "retime_min_rate", 0.0, 1.0, strict_low=True),
         "retime_time": _number(mo, "motion", "retime_time", 0.0, strict_low=True),
+        **_path(doc["path"], model),
+        "log_every": 1,  # the SIL's logging, not the scenario's: codegen.sim.simulate.run_scenario
     }
     _check_consistency(model, params)
     description = doc["description"]
     if not isinstance(description, str):
         raise ScenarioError("description must be a string")
     return Scenario(model=model, name=path.stem, path=path, description=description, params=params)
+
+
+def _path(table, model):
+    """The path and the arm's start posture: the model's, or the scenario's ``[path]`` (``direction``
+    a non-zero vector, normalised; ``length`` in m; ``start`` the actuated joints at t = 0, SI:
+    rad for revolute joints, m for prismatic ones)."""
+    direction = model.path_direction
+    if "direction" in table:
+        direction = _list(table, "path", "direction", 3)
+        norm = float(np.linalg.norm(direction))
+        if norm == 0.0:
+            raise ParameterError("[path].direction must be a non-zero vector, got [0, 0, 0]")
+        direction = direction / norm
+    length = _number(table, "path", "length", 0.0, 1e3, strict_low=True) if "length" in table else model.path_length
+    start = _list(table, "path", "start", model.n) if "start" in table else model.q_rest[model.k:]
+    return {"path_direction": np.asarray(direction, float), "path_length": float(length),
+            "initial_arm": np.asarray(start, float)}
 
 
 def _nonneg(values, key):
@@ -237,7 +275,7 @@ def _check_consistency(model, p):
         # The re-parameterised reference has no velocity along the tracked rows (runtime_c/ctl.c):
         # the rows MC keeps must be orthogonal to the path.
         axes = [TWIST_COMPONENTS.index(c) for c in model.control.mc_task if c in ("x", "y", "z")]
-        if any(abs(model.path_direction[a]) > 1e-12 for a in axes):
+        if any(abs(p["path_direction"][a]) > 1e-12 for a in axes):
             raise ParameterError("reparameterize needs the rows MC tracks to be orthogonal to the path")
     if (np.abs(p["initial_deflection"]) >= p["plant_max_deflection"]).any():
         raise ParameterError("[initial].deflection must be smaller than [limits].plant_max_deflection")

@@ -13,7 +13,6 @@ static const genfn_t LAWS[FBM_N_MODES] = {FBM_MODES(CTL_LAW_ITEM)};
 static const genfn_t TIP = GENFN(tip);
 static const double Q_REST[FBM_NV] = FBM_Q_REST;
 static const double TORQUE_LIMIT[FBM_NA] = FBM_TORQUE_LIMIT;
-static const double PATH_DIRECTION[3] = FBM_PATH_DIRECTION;
 
 /* Outputs of one law evaluation. */
 typedef struct {
@@ -195,7 +194,7 @@ ctl_status_t ctl_init(const ctl_params_t *params, const double q0[FBM_NV])
     }
     g_ctl.params = *params;
     pack_gains(params, g_ctl.gains);
-    traj_init(&g_ctl.traj, p0, R0, PATH_DIRECTION, FBM_PATH_LENGTH, params->duration);
+    traj_init(&g_ctl.traj, p0, R0, params->path_direction, params->path_length, params->duration);
     reset_run();
     if (!scale_by_start_margin(q0)) {
         return CTL_ERR_PARAMS;

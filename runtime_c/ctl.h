@@ -91,6 +91,8 @@ typedef struct {
                                     start, > 0 */
     double retime_min_rate;      /* the rate where the margin vanishes, (0, 1] */
     double retime_time;          /* s, time constant of the rate's first-order lag, > 0 */
+    double path_direction[3];    /* unit direction of the straight tip path, world frame */
+    double path_length;          /* m, > 0; the path starts at the tip's initial position */
     int outside_mode;            /* ctl_mode_t outside the neighbourhood (the run starts in it) */
     int inside_mode;             /* ctl_mode_t used inside the neighbourhood */
     int enter;                   /* ctl_enter_t */

@@ -33,6 +33,13 @@ void ctl_params_default(ctl_params_t *params)
     params->retime_margin = 1.0;
     params->retime_min_rate = 1.0;
     params->retime_time = 0.1;
+    {
+        static const double direction[3] = FBM_PATH_DIRECTION; /* the model's path by default */
+        for (i = 0; i < 3; ++i) {
+            params->path_direction[i] = direction[i];
+        }
+    }
+    params->path_length = FBM_PATH_LENGTH;
     params->enter = CTL_ENTER_NEVER;
     params->exit = CTL_EXIT_NEVER;
     params->a_max = 1.0;
@@ -61,6 +68,19 @@ static int all_nonneg(const double *x, int n)
         }
     }
     return 1;
+}
+
+static int unit_vector(const double d[3])
+{
+    double n2 = 0.0;
+    int i;
+    for (i = 0; i < 3; ++i) {
+        if (!isfinite(d[i])) {
+            return 0;
+        }
+        n2 += d[i] * d[i];
+    }
+    return fabs(n2 - 1.0) <= 2e-9;
 }
 
 /* Each check: a condition and the text reported when it fails. */
@@ -93,6 +113,8 @@ ctl_status_t ctl_params_check(const ctl_params_t *params, const char **what)
         bad = "sr_eps and sr_lambda must be finite numbers >= 0";
     } else if (!(is_nonneg(p->sr_h) && p->sr_h <= 1.0)) {
         bad = "sr_h must be in [0, 1]";
+    } else if (!unit_vector(p->path_direction) || !(is_pos(p->path_length) && p->path_length <= 1e3)) {
+        bad = "path_direction must be a unit vector (to 1e-9) and path_length in (0, 1e3] m";
     } else if (p->retime != 0 && p->retime != 1) {
         bad = "retime must be 0 or 1";
     } else if (p->retime == 1 && p->enter != CTL_ENTER_NEVER) {

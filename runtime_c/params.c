@@ -303,7 +303,8 @@ typedef enum {
     K_MAX_RATE, K_MAX_HOLD_STEPS, K_PLANT_MAX_DEFLECTION, K_PLANT_MAX_RATE,
     K_INITIAL_DEFLECTION, K_MAX_ENTRIES, K_KL, K_SELF_MOTION_DAMPING, K_MARGIN_IN,
     K_MARGIN_OUT, K_OUTSIDE_MODE, K_SR_EPS, K_SR_LAMBDA, K_SR_H, K_RETIME,
-    K_RETIME_MARGIN, K_RETIME_MIN_RATE, K_RETIME_TIME, K_COUNT
+    K_RETIME_MARGIN, K_RETIME_MIN_RATE, K_RETIME_TIME, K_PATH_DIRECTION, K_PATH_LENGTH, K_INITIAL_ARM,
+    K_LOG_EVERY, K_COUNT
 } key_id_t;
 
 typedef enum { T_NAME, T_REAL, T_INT, T_ENUM } key_type_t;
@@ -386,6 +387,10 @@ static const key_def_t KEYS[] = {
     REAL("retime_margin", 1u, B_EXCL, 0.0, B_NONE, 0.0, "> 0 (times the margin at the start)"),
     REAL("retime_min_rate", 1u, B_EXCL, 0.0, B_INCL, 1.0, "in (0, 1]"),
     REAL("retime_time", 1u, B_EXCL, 0.0, B_NONE, 0.0, "> 0 s"),
+    REAL("path_direction", 3u, B_INCL, -1.0, B_INCL, 1.0, "in [-1, 1], together a unit vector"),
+    REAL("path_length", 1u, B_EXCL, 0.0, B_INCL, 1e3, "in (0, 1e3] m"),
+    REAL("initial_arm", (size_t)FBM_NA, B_INCL, -1e3, B_INCL, 1e3, "in [-1e3, 1e3] (rad or m)"),
+    INT("log_every", 0, 1000000, "in [0, 1000000]"),
 };
 
 #undef REAL
@@ -397,7 +402,7 @@ typedef char params_keys_table_matches_enum[(NNAMES(KEYS) == (size_t)K_COUNT) ? 
 
 /* The largest list (kp and kd have 6 values): the size of the value buffer. */
 #define PARAMS_MAX2(a, b) ((a) > (b) ? (a) : (b))
-#define PARAMS_LIST_MAX PARAMS_MAX2((size_t)6, PARAMS_MAX2((size_t)FBM_NB, (size_t)FBM_NMOM))
+#define PARAMS_LIST_MAX PARAMS_MAX2((size_t)6, PARAMS_MAX2((size_t)FBM_NA, PARAMS_MAX2((size_t)FBM_NB, (size_t)FBM_NMOM)))
 
 static double *real_target(sil_params_t *p, key_id_t id)
 {
@@ -418,6 +423,9 @@ static double *real_target(sil_params_t *p, key_id_t id)
     case K_RETIME_MARGIN: return &p->ctl.retime_margin;
     case K_RETIME_MIN_RATE: return &p->ctl.retime_min_rate;
     case K_RETIME_TIME: return &p->ctl.retime_time;
+    case K_PATH_DIRECTION: return p->ctl.path_direction;
+    case K_PATH_LENGTH: return &p->ctl.path_length;
+    case K_INITIAL_ARM: return p->initial_arm;
     case K_A_MAX: return &p->ctl.a_max;
     case K_D_MAX: return &p->ctl.d_max;
     case K_T_IN: return &p->ctl.t_in;
@@ -441,6 +449,7 @@ static int *int_target(sil_params_t *p, key_id_t id)
     case K_REPLAN: return &p->ctl.replan;
     case K_MAX_HOLD_STEPS: return &p->ctl.max_hold_steps;
     case K_MAX_ENTRIES: return &p->ctl.max_entries;
+    case K_LOG_EVERY: return &p->log_every;
     case K_SELF_MOTION_DAMPING: return &p->ctl.self_motion_damping;
     case K_OUTSIDE_MODE: return &p->ctl.outside_mode;
     case K_RETIME: return &p->ctl.retime;

@@ -39,6 +39,11 @@
  *   retime_margin         > 0, the margin below which the path slows, times the margin at the start
  *   retime_min_rate       in (0, 1], the path's rate where the margin vanishes
  *   retime_time           > 0 s, the time constant of the rate's lag
+ *   path_direction        3 numbers, the unit direction of the tip path (world frame)
+ *   path_length           in (0, 1e3] m, the length of the path from the tip's start
+ *   initial_arm           FBM_NA numbers, the actuated joints at t = 0 (rad or m)
+ *   log_every             integer in [0, 1000000]: the CSV gets every N-th step and the last
+ *                         one (1: every step; 0: no rows, the JSON metrics only)
  *
  * Details of the syntax (as implemented by params.c):
  *   - Keys are case-sensitive and may appear in any order. Spaces and tabs around the key, the
@@ -77,6 +82,8 @@ typedef struct {
     plant_limits_t plant;
     double rest;                              /* s */
     double initial_deflection[FBM_NB];
+    double initial_arm[FBM_NA];              /* the actuated joints at t = 0 */
+    int log_every;                           /* CSV rows: every N-th step and the last; 0: none */
 } sil_params_t;
 
 /* Parse and validate a parameter file held in memory (`text`, `length` bytes, need not be

@@ -29,6 +29,7 @@ static genfn_work_mem_t g_sil_work;
 typedef struct {
     double max_deflection[FBM_NB];
     double max_tip_error;        /* norm of the position error, m */
+    double max_torque_ratio;     /* largest |tau_i| / limit_i over the run */
     double max_tip_error_axis[3];
     double final_tip_error;
     double t_in, t_out;
@@ -110,11 +111,16 @@ static void write_row(FILE *f, double t, int status, const double q[FBM_NV], con
     fprintf(f, ",%.12g,%u\n", tel->s, tel->health.flags);
 }
 
-static void update_metrics(metrics_t *m, const double q[FBM_NV], const double tip[3],
+static void update_metrics(metrics_t *m, const double q[FBM_NV], const double tip[3], const double tau[FBM_NA],
                            const ctl_telemetry_t *tel)
 {
+    static const double limit[FBM_NA] = FBM_TORQUE_LIMIT;
     double norm2 = 0.0;
     int i;
+    for (i = 0; i < FBM_NA; ++i) {
+        const double r = fabs(tau[i]) / limit[i];
+        if (r > m->max_torque_ratio) m->max_torque_ratio = r;
+    }
     for (i = 0; i < FBM_NB; ++i) {
         const double d = fabs(q[i] - Q_REST[i]);
         if (d > m->max_deflection[i]) m->max_deflection[i] = d;
@@ -159,6 +165,8 @@ static void write_json(FILE *f, const metrics_t *m, const sil_params_t *p, doubl
     fprintf(f, "  \"dt\": %.12g,\n", p->ctl.dt);
     write_list(f, "max_base_deflection", m->max_deflection, FBM_NB);
     fprintf(f, "  \"max_tip_error\": %.12g,\n", m->max_tip_error);
+    fprintf(f, "  \"max_torque_ratio\": %.12g,\n", m->max_torque_ratio);
+    fprintf(f, "  \"log_every\": %d,\n", p->log_every);
     write_list(f, "max_tip_error_axis", m->max_tip_error_axis, 3);
     fprintf(f, "  \"final_tip_error\": %.12g,\n", m->final_tip_error);
     fprintf(f, "  \"t_in\": %.12g,\n", m->t_in);
@@ -179,10 +187,11 @@ static int run(const sil_params_t *p, FILE *csv, metrics_t *m)
     ctl_telemetry_t tel;
     const double total = p->ctl.duration + p->rest;
     const unsigned long n_steps = (unsigned long)floor(total / p->ctl.dt + 0.5);
+    double q_row[FBM_NV], v_row[FBM_NV];
     unsigned long step, next_report = 0ul;
-    int i;
+    int i, logged;
     for (i = 0; i < FBM_NV; ++i) {
-        q[i] = Q_REST[i] + (i < FBM_NB ? p->initial_deflection[i] : 0.0);
+        q[i] = i < FBM_NB ? Q_REST[i] + p->initial_deflection[i] : p->initial_arm[i - FBM_NB];
         v[i] = 0.0;
         vdot[i] = 0.0;
     }
@@ -200,8 +209,14 @@ static int run(const sil_params_t *p, FILE *csv, metrics_t *m)
         if (tip_position(q, tip) != 0) {
             return EXIT_SETUP;
         }
-        write_row(csv, t, (int)cs, q, v, tau, tip, &tel);
-        update_metrics(m, q, tip, &tel);
+        logged = p->log_every > 0 && (step % (unsigned long)p->log_every == 0ul || step == n_steps);
+        if (logged) {
+            write_row(csv, t, (int)cs, q, v, tau, tip, &tel);
+        } else {
+            memcpy(q_row, q, sizeof q_row); /* kept in case this is the last step */
+            memcpy(v_row, v, sizeof v_row);
+        }
+        update_metrics(m, q, tip, tau, &tel);
         m->final_time = t;
         m->steps = step + 1ul;
         if (step >= next_report) {
@@ -214,6 +229,9 @@ static int run(const sil_params_t *p, FILE *csv, metrics_t *m)
         }
         ps = plant_rk4(q, v, tau, p->ctl.dt, &p->plant, vdot);
         if (ps != PLANT_OK) {
+            if (!logged && p->log_every > 0) {
+                write_row(csv, t, (int)cs, q_row, v_row, tau, tip, &tel); /* a log ends at its last step */
+            }
             m->breakdown = 1;
             m->reason = plant_status_name(ps);
             m->final_time = t + p->ctl.dt;

@@ -108,7 +108,8 @@ def test_vs_null_space_term_delivers_the_load_force_command(model, symbolic):
         assert_rel(H @ P @ out["qddot_r"], expected, 1e-8, "H_bm P qddot_r")
 
 
-def test_self_motion_damping_adds_minus_kl_times_the_self_motion(model, symbolic):
+@pytest.mark.parametrize("mode", ["vs", "sr"])
+def test_self_motion_damping_adds_minus_kl_times_the_self_motion(model, symbolic, mode):
     # The term is -K_L P_Je qdot in qddot_r, for every k (also where A is not square): the
     # null-space part of qddot_r changes by exactly that, whatever Vdot_b the law resolves
     # (a change of Vdot_b moves qddot_r along J_e^+ only, and P_Je J_e^+ = 0). The tip rows
@@ -121,7 +122,7 @@ def test_self_motion_damping_adds_minus_kl_times_the_self_motion(model, symbolic
         P = np.eye(model.n) - np.linalg.pinv(J) @ J
         off = dict(inputs, gains=inputs["gains"].copy())
         off["gains"][g["kl"]] = 0.0
-        on, without = _call(symbolic["ctrl_vs"], inputs), _call(symbolic["ctrl_vs"], off)
+        on, without = _call(symbolic[f"ctrl_{mode}"], inputs), _call(symbolic[f"ctrl_{mode}"], off)
         kl = inputs["gains"][g["kl"]][0]
         assert_rel(P @ (on["qddot_r"] - without["qddot_r"]), -kl * (P @ v[model.k:]), 1e-9,
                    "P_Je (qddot_r(K_L) - qddot_r(0))")
@@ -139,25 +140,27 @@ def test_mc_commands_the_momentum_rate(model, symbolic, reference):
 
 
 def test_sr_without_damping_is_the_printed_vs(model, symbolic):
-    # The switching-free law with no damping of its reaction (sr_eps = 0), eq. 21's Hdot_bm qdot
-    # kept (sr_h = 1) and no self-motion damping is the VS law of eqs. 19, 21: the same qddot_r
-    # wherever A is square (B = H_bm Q_2 invertible; a minimum-norm B^+ is another convention)
+    # The switching-free law with no damping of its reaction (sr_eps = 0) and eq. 21's
+    # Hdot_bm qdot kept (sr_h = 1) is the VS law of eqs. 19, 21 with its self-motion damping
+    # (the K_L drawn, on in both): the same qddot_r wherever A is square (B = H_bm Q_2
+    # invertible; a minimum-norm B^+ is another convention)
     if model.control.zeta == "eq37" or model.m + model.k != model.n:
         pytest.skip("only eq. 21 with a square A has the same null-space term")
     g = gain_slices(model)
     for inputs in random_control_inputs(model, 16, seed=3):
         gains = inputs["gains"].copy()
-        gains[g["sr_eps"]], gains[g["sr_h"]], gains[g["kl"]] = 0.0, 1.0, 0.0
+        gains[g["sr_eps"]], gains[g["sr_h"]] = 0.0, 1.0
+        assert gains[g["kl"]][0] > 0
         args = dict(inputs, gains=gains)
         sr, vs = _call(symbolic["ctrl_sr"], args), _call(symbolic["ctrl_vs"], args)
         assert_rel(sr["qddot_r"], vs["qddot_r"], 1e-9, "SR without damping vs VS")
 
 
 def test_sr_reaction_is_the_damped_least_squares_solution(model, symbolic, reference):
-    # Where A is square, H_bm P_Je qddot_r = B B^# w - K_L B (I - B^# B) u with the damped inverse
-    # of the margin rule; checked here from its normal equations: (B^T B + lambda^2) z = B^T w
-    # for the reaction part (K_L = 0), z = Q_2^T qddot_r - (the tip's share, J_e^+ rhs, which
-    # P_Je removes)
+    # Where A is square, the null-space part of qddot_r is B^# w - K_L P_Je qdot with the damped
+    # inverse of the margin rule; the reaction part (K_L = 0) is checked here from its normal
+    # equations, (B^T B + lambda^2) z = B^T w with z = P_Je qddot_r (P_Je removes the tip's
+    # share J_e^+ rhs); the K_L term has its own test above
     if model.m + model.k != model.n:
         pytest.skip("A is not square")
     g, k = gain_slices(model), model.k

@@ -59,8 +59,8 @@ def test_qp_keeps_the_limits_and_gives_up_reaction_first():
         B, w, lam2, target = qp.ctrl.sr_objective(c)
 
         def objective(qddot):
-            x = c["P"] @ qddot
-            return np.sum((B @ x - w) ** 2) + lam2 * np.sum((x - target) ** 2)
+            y = c["P"] @ qddot - target
+            return np.sum((B @ y - w) ** 2) + lam2 * np.sum(y ** 2)
 
         assert objective(sol["qddot"]) >= objective(closed["qddot_r"]) * (1 - 1e-9)
     assert checked >= 3

@@ -149,8 +149,14 @@ def _frozen_growth(points):
         re = np.array([_active(p)["abscissa_by_group"][g] or 0.0 for p in points])
         tol = np.array([_active(p)["marginal_tol"] for p in points])
         integral = float(np.trapezoid(np.where(re > tol, re, 0.0), t))
-        out[g] = {"max_re": float(re.max()), "integral": integral, "factor": float(np.exp(integral))}
+        factor = math.exp(integral) if integral < 700.0 else None  # beyond a double's range
+        out[g] = {"max_re": float(re.max()), "integral": integral, "factor": factor}
     return out
+
+
+def format_growth(x):
+    """The frozen growth factor as text; past a double's range (stored as null) as e^integral."""
+    return f"{x['factor']:.3g}" if x["factor"] is not None else f"e^{x['integral']:.4g}"
 
 
 def _active(point):

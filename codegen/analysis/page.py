@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 
 from ..contract import MODES
+from .along_run import format_growth
 from ..paths import OUT_DIR
 
 def _fmt(x, spec=".3g"):
@@ -59,7 +60,7 @@ def _scenario_html(r):
         parts.append("<table><tr><th>in the logged mode, per group of poles</th><th>largest Re (1/s)</th>"
                      "<th>frozen growth exp(&int; max(Re, 0) dt)</th></tr>")
         for g, x in growth.items():
-            parts.append(f"<tr><td>{g}</td><td>{x['max_re']:.3g}</td><td>{x['factor']:.3g}</td></tr>")
+            parts.append(f"<tr><td>{g}</td><td>{x['max_re']:.3g}</td><td>{format_growth(x)}</td></tr>")
         parts.append("</table>")
     sm = r.get("self_motion", {}).get("summary")
     if sm:

@@ -37,9 +37,9 @@ The laws (docs/method.md; eq. N are the paper's):
 * MC (eqs. 13, 16, 28-32, 38): ``qddot_r = A_mc^+ ([rhs_mc; F_r - Hdot_mom qdot])`` with the
   kept tip rows and the momentum rows, ``F_r = K_mc (mom_hold - L_mom)``, no null-space term;
 * SR, the switching-free law (ours, docs/design.md): ``qddot_r = J_e^+ rhs + P_Je z``,
-  ``z = B^# K_vs v_b - K_L (P_Je - P_Je B^# B) qdot`` with ``B = H_bm P_Je`` and the damped
-  inverse ``B^# = B^T (B B^T + lambda^2 I)^-1``, ``lambda`` rising as the reaction margin falls
-  below ``sr_eps``; no ``Hdot_bm qdot`` in the reaction;
+  ``z = B^# K_vs v_b - K_L P_Je qdot`` with ``B = H_bm P_Je`` and the damped inverse
+  ``B^# = B^T (B B^T + lambda^2 I)^-1``, ``lambda`` rising as the reaction margin falls below
+  ``sr_eps``; no ``Hdot_bm qdot`` in the reaction;
 * computed torque, eq. 17: ``tau = H_m qddot_r + c_m + D_m qdot + H_bm^T Vdot_b`` with ``c_m``
   from RNEA (or, the same value, ``rnea(q, v, [Vdot_b; qddot_r])[k:] + D_m qdot``, whichever
   has fewer operations).  With ``base_acceleration = model``, ``Vdot_b`` solves the base row of eq. 1 with
@@ -202,17 +202,16 @@ def _sr_damping(Q, gains):
 
 def _sr_tail(Q, gains):
     """Null-space coordinates of the switching-free law (ours, docs/design.md):
-    ``z = B^# w - K_L (I - B^# B) Q_2^T qdot`` with ``B = H_bm Q_2``, the damped inverse
-    ``B^# = (B^T B + lambda^2 I)^-1 B^T`` (:func:`_sr_damping`,
-    :func:`codegen.derive.linalg.damped_least_squares`) and ``w = K_vs v_b - h Hdot_bm qdot``
-    with ``h = sr_h`` (0 by default: the velocity-product term of eq. 21 left out), the
-    self-motion damped on what the reaction leaves."""
+    ``z = B^# w - K_L Q_2^T qdot``, the minimiser of ``|B (z - z_L) - w|^2 + lambda^2 |z - z_L|^2``
+    with ``z_L = -K_L Q_2^T qdot`` (the self-motion damping, on the whole self-motion), ``B = H_bm Q_2``,
+    the damped inverse ``B^# = (B^T B + lambda^2 I)^-1 B^T`` (:func:`_sr_damping`,
+    :func:`codegen.derive.linalg.damped_least_squares`) and ``w = K_vs v_b - h Hdot_bm qdot`` with
+    ``h = sr_h`` (0 by default: the velocity-product term of eq. 21 left out)."""
     g = gain_slices(Q.model)
-    B = Q.B
     u = ca.vertcat(*Q.J_solver.rotated(Q.qdot.T)[0][Q.J_solver.m:])  # Q_2^T qdot
     w = gains[g["kvs"]] * Q.v_b - gains[g["sr_h"]] * Q.Hbmdot_qdot
-    reaction, reached = damped_least_squares(B, _sr_damping(Q, gains), [w, ca.mtimes(B, u)])
-    z = reaction - gains[g["kl"]] * (u - reached)
+    reaction, = damped_least_squares(Q.B, _sr_damping(Q, gains), [w])
+    z = reaction - gains[g["kl"]] * u
     return [z[i] for i in range(z.size1())]
 
 

@@ -144,7 +144,7 @@ def _beyond_section(runs):
     parts = ["<h2>Beyond the paper: one law through the singularity, no switching</h2>",
              "<p>The switching-free law (<code>ctrl_sr</code>, docs/design.md): the tip with strict priority, the "
              "reaction through a damped inverse whose damping rises as the reaction margin falls, the "
-             "self-motion damped on what the reaction leaves. No neighbourhood, no hand-set time, no re-plan.</p>",
+             "self-motion damped throughout, the reaction on top. No neighbourhood, no hand-set time, no re-plan.</p>",
              _table(("claim", "measured here", "result"), _outcome_rows(claims))]
     for title, refs, _, name in BEYOND_COMPARISONS:
         parts += _comparison(title, refs, name, runs, [o for o in claims if set(o.scenarios) <= set(refs)])

@@ -221,9 +221,10 @@ class ReferenceController:
     def sr_objective(self, c):
         """The switching-free law's reaction problem at a state: ``(B, w, lam2, target)``, whose
         null-space acceleration ``x = P_Je qddot`` minimises
-        ``|B x - w|^2 + lam2 |x - target|^2`` with ``B = H_bm P_Je``, ``w = K_vs v_b - h Hdot_bm qdot``,
-        ``target = -K_L P_Je qdot`` (the self-motion damping) and ``lam2`` the damping of the margin
-        rule, written from its definition (the margin from numpy's SVD of ``B``)."""
+        ``|B (x - target) - w|^2 + lam2 |x - target|^2`` with ``B = H_bm P_Je``,
+        ``w = K_vs v_b - h Hdot_bm qdot``, ``target = -K_L P_Je qdot`` (the self-motion damping) and
+        ``lam2`` the damping of the margin rule, written from its definition (the margin from
+        numpy's SVD of ``B``)."""
         model, k = self.model, self.model.k
         g = gain_slices(model)
         H, P = c["H_bm"], c["P"]
@@ -235,10 +236,9 @@ class ReferenceController:
 
     def _sr_null_space(self, c):
         """The switching-free law's null-space term: the minimiser of :meth:`sr_objective` in
-        the range of ``P_Je``, ``B^# w - K_L (P - B^# B) qdot`` with ``B^# = B^T (B B^T + lam2)^-1``."""
+        the range of ``P_Je``, ``B^# w + target`` with ``B^# = B^T (B B^T + lam2)^-1``."""
         B, w, lam2, target = self.sr_objective(c)
-        B_sharp = B.T @ np.linalg.inv(B @ B.T + lam2 * np.eye(self.model.k))
-        return B_sharp @ w + (c["P"] - B_sharp @ B) @ target
+        return B.T @ np.linalg.inv(B @ B.T + lam2 * np.eye(self.model.k)) @ w + target
 
     @staticmethod
     def _cofactor_null_vector(J):

@@ -64,6 +64,7 @@ class ReferenceLoop:
         k = self.model.k
         self.q = self.model.q_rest.copy()
         self.q[:k] += self.p["initial_deflection"]
+        self.q[k:] = self.p["initial_arm"]
         self.v = np.zeros(self.model.nv)
         self.vdot = np.zeros(self.model.nv)
         p0, self.R0 = self._tip(self.q)
@@ -113,7 +114,7 @@ class ReferenceLoop:
         return s, ds * self.rate, dds * self.rate ** 2 + ds * self.rate_dot
 
     def _reference(self, t):
-        L, d = self.model.path_length, self.model.path_direction
+        L, d = self.p["path_length"], self.p["path_direction"]
         if self.mode == MODES["mc"] and self.p["reparameterize"]:
             s = float(np.clip(np.dot(self._tip(self.q)[0] - self.p0, d) / L, 0.0, 1.0))
             sd = sdd = 0.0

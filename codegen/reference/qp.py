@@ -4,8 +4,8 @@ closed form (codegen/derive/control.py, mode ``sr``), solved with Clarabel.
 At a state the law has two priorities. The tip first: the resolved acceleration of the task rows
 (eq. 14, with the base acceleration ``Vdot_b`` that the base row of eq. 1 gives). Then the
 reaction: the null-space acceleration ``x = P_Je qddot`` minimising
-``|B x - w|^2 + lam2 |x - target|^2`` (:meth:`ReferenceController.sr_objective`: the damped load
-force of the reaction and the self-motion damping). The closed form solves both exactly and
+``|B (x - target) - w|^2 + lam2 |x - target|^2`` (:meth:`ReferenceController.sr_objective`: the
+self-motion damping ``target`` and, on top of it, the damped load force of the reaction). The closed form solves both exactly and
 clamps the torque afterwards; here the torques ``tau`` of eq. 17 are constraints of both stages:
 
 1. the tip: minimise ``|J_e qddot + J_eb Vdot_b - rhs|^2`` over ``(qddot, Vdot_b)`` with the base
@@ -91,8 +91,8 @@ class SrQp:
         B, w, lam2, target = self.ctrl.sr_objective(c)
         S = np.hstack([c["P"], np.zeros((n, k))])  # x -> P_Je qddot
         BS = B @ S
-        P2 = BS.T @ BS + lam2 * S.T @ S + reg
-        q2 = -(BS.T @ w + lam2 * S.T @ target)
+        P2 = BS.T @ BS + lam2 * S.T @ S + reg  # |B (x - target) - w|^2 + lam2 |x - target|^2
+        q2 = -(BS.T @ (w + B @ target) + lam2 * S.T @ target)
         x2, status2 = _solve(P2, q2, np.vstack([A_base, J]), np.concatenate([b_base, J @ x1]), G, h)
         tau = T @ x2 + tau0
         return {"qddot": x2[:n], "vdot_b": x2[n:], "tau": tau, "tip_residual": J @ x2 - rhs,

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 from ..errors import BridgeError
 from ..paths import BUILD_DIR, OUT_DIR, relative
@@ -26,8 +27,8 @@ def run_scenario(ref, out_dir=OUT_DIR, progress=True):
 
     Parameters
     ----------
-    ref : str
-        ``<model>/<name>``.
+    ref : str or Scenario
+        ``<model>/<name>``, or a scenario (:meth:`codegen.scenario.Scenario.with_params`).
     out_dir : Path
         Logs go to ``out_dir/<model>/<name>.csv`` and ``.json``.
     progress : bool
@@ -43,11 +44,11 @@ def run_scenario(ref, out_dir=OUT_DIR, progress=True):
     BridgeError
         The executable is not built, or it refused the parameters or failed.
     """
-    scenario = load_scenario(ref)
+    scenario = load_scenario(ref) if isinstance(ref, str) else ref
     exe = sil_executable(scenario.model.name)
     if not exe.is_file():
         raise BridgeError(f"{exe} is not built; run `make runtime`")
-    folder = out_dir / scenario.model.name
+    folder = Path(out_dir) / scenario.model.name
     folder.mkdir(parents=True, exist_ok=True)
     params_file = folder / f"{scenario.name}.params"
     params_file.write_text(render_params(scenario))
@@ -63,7 +64,7 @@ def run_scenario(ref, out_dir=OUT_DIR, progress=True):
     if progress:
         sys.stderr.write("\n")
     if proc.returncode != 0:
-        raise BridgeError(f"{exe.name} failed on {ref} (exit {proc.returncode}): {stderr.strip()}")
+        raise BridgeError(f"{exe.name} failed on {scenario.ref} (exit {proc.returncode}): {stderr.strip()}")
     metrics = json.loads(prefix.with_suffix(".json").read_text())
     metrics.update(log=str(prefix.with_suffix(".csv")), metrics_file=str(prefix.with_suffix(".json")),
                    params_file=str(params_file))

@@ -6,7 +6,7 @@
 #include "jemrms_sfa.h" /* CasADi's prototypes of the functions below */
 
 #define FBM_INPUT_HASH "sha256:cd14de6071e35e9fcc6bdbbb35bd8e292c5d32cb890197d1ff0135ec1a3794ba" /* the model file, the URDF, the tool versions */
-#define FBM_CODE_DIGEST "sha256:3f7204f7fa3ce50f70d037678dd3da9c15ce653148cc92d452daca76cd4a728f" /* jemrms_sfa.c and jemrms_sfa.h */
+#define FBM_CODE_DIGEST "sha256:08a43896f6d185e03ef2ea7924c474471c8e40b409c9936733db38ca1b6e5d2c" /* jemrms_sfa.c and jemrms_sfa.h */
 
 #define JEMRMS_SFA_NQ 12 /* generalised coordinates q_all = [q_b; q_m] */
 #define JEMRMS_SFA_NV 12 /* generalised velocities v_all */

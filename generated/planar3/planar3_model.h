@@ -6,7 +6,7 @@
 #include "planar3.h" /* CasADi's prototypes of the functions below */
 
 #define FBM_INPUT_HASH "sha256:0a3cdfe82bf05d627b57c1a0b25adedf79c2650be94a1d551f36d7e50269be27" /* the model file, the URDF, the tool versions */
-#define FBM_CODE_DIGEST "sha256:911fd0c7e498e74fca09c45baa8e85252fde879ac3a8dae18995d56d5db45ea1" /* planar3.c and planar3.h */
+#define FBM_CODE_DIGEST "sha256:6f13e566aad024ba954725ef26fd54bf8ba59b70c4e5a462c606b58875326270" /* planar3.c and planar3.h */
 
 #define PLANAR3_NQ 4 /* generalised coordinates q_all = [q_b; q_m] */
 #define PLANAR3_NV 4 /* generalised velocities v_all */

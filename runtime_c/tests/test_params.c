@@ -43,7 +43,8 @@ enum {
     K_A_MAX, K_D_MAX, K_T_IN, K_T_OUT, K_REPARAMETERIZE, K_REPLAN, K_MAX_DEFLECTION, K_MAX_RATE,
     K_MAX_HOLD_STEPS, K_PLANT_MAX_DEFLECTION, K_PLANT_MAX_RATE, K_INITIAL_DEFLECTION, K_MAX_ENTRIES,
     K_KL, K_SELF_MOTION_DAMPING, K_MARGIN_IN, K_MARGIN_OUT, K_OUTSIDE_MODE, K_SR_EPS, K_SR_LAMBDA,
-    K_SR_H, K_RETIME, K_RETIME_MARGIN, K_RETIME_MIN_RATE, K_RETIME_TIME, NKEYS
+    K_SR_H, K_RETIME, K_RETIME_MARGIN, K_RETIME_MIN_RATE, K_RETIME_TIME, K_PATH_DIRECTION, K_PATH_LENGTH,
+    K_INITIAL_ARM, K_LOG_EVERY, NKEYS
 };
 
 /* In the order of params.h. */
@@ -52,7 +53,8 @@ static const char *const KEY_NAMES[NKEYS] = {
     "a_max", "d_max", "t_in", "t_out", "reparameterize", "replan", "max_deflection", "max_rate",
     "max_hold_steps", "plant_max_deflection", "plant_max_rate", "initial_deflection", "max_entries",
     "kl", "self_motion_damping", "margin_in", "margin_out", "outside_mode", "sr_eps", "sr_lambda",
-    "sr_h", "retime", "retime_margin", "retime_min_rate", "retime_time"};
+    "sr_h", "retime", "retime_margin", "retime_min_rate", "retime_time", "path_direction", "path_length",
+    "initial_arm", "log_every"};
 
 static char g_value[NKEYS][256];
 
@@ -74,6 +76,7 @@ static double kd_at(int i) { return 2.0 * (double)(i + 1); }
 static double kvs_at(int i) { return 5.5 + (double)i; }
 static double kmc_at(int i) { return 0.25 * (double)(i + 1); }
 static double defl_at(int i) { return (i % 2 == 0) ? 0.01 : -0.02; }
+static double arm_at(int i) { return 0.1 * (double)(i + 1) - 0.35; }
 
 /* A list of n numbers f(0..n-1), blank-separated (a tab after the first one). */
 static void list_text(char *out, size_t cap, int n, double (*f)(int))
@@ -128,6 +131,10 @@ static void init_valid(void)
     (void)snprintf(g_value[K_RETIME_MARGIN], sizeof g_value[0], "1.5");
     (void)snprintf(g_value[K_RETIME_MIN_RATE], sizeof g_value[0], "0.5");
     (void)snprintf(g_value[K_RETIME_TIME], sizeof g_value[0], "0.25");
+    (void)snprintf(g_value[K_PATH_DIRECTION], sizeof g_value[0], "0.6 0 -0.8");
+    (void)snprintf(g_value[K_PATH_LENGTH], sizeof g_value[0], "0.75");
+    list_text(g_value[K_INITIAL_ARM], sizeof g_value[0], FBM_NA, arm_at);
+    (void)snprintf(g_value[K_LOG_EVERY], sizeof g_value[0], "7");
 }
 
 typedef struct {
@@ -387,6 +394,12 @@ static int values_are_valid(const sil_params_t *p)
          same(p->ctl.sr_h, 0.25);
     ok = ok && p->ctl.retime == 0 && same(p->ctl.retime_margin, 1.5) && same(p->ctl.retime_min_rate, 0.5) &&
          same(p->ctl.retime_time, 0.25);
+    ok = ok && same(p->ctl.path_direction[0], 0.6) && same(p->ctl.path_direction[1], 0.0) &&
+         same(p->ctl.path_direction[2], -0.8) && same(p->ctl.path_length, 0.75);
+    for (i = 0; i < FBM_NA; ++i) {
+        ok = ok && same(p->initial_arm[i], arm_at(i));
+    }
+    ok = ok && p->log_every == 7;
     return ok;
 }
 
@@ -865,6 +878,10 @@ static void test_ranges(void)
         {K_RETIME, "2", "retime must be 0 or 1"},
         {K_RETIME_MIN_RATE, "0", "retime_min_rate must be in (0, 1]"},
         {K_RETIME_TIME, "0", "retime_time must be > 0 s"},
+        {K_PATH_LENGTH, "0", "path_length must be in (0, 1e3] m"},
+        {K_LOG_EVERY, "-1", "log_every must be in [0, 1000000]"},
+        {K_LOG_EVERY, "1.5", "log_every must be an integer"},
+        {K_PATH_DIRECTION, "0 2 0", "path_direction value 2 must be in [-1, 1], together a unit vector"},
     };
     size_t i;
     char name[160];
@@ -910,6 +927,12 @@ static void test_ranges(void)
         (void)expect_fail("out of range: t_out < t_in", g_text, len, "t_out must be > t_in");
         len = with_value(g_text, sizeof g_text, K_T_OUT, "-5");
         (void)expect_fail("out of range: t_out negative", g_text, len, "t_out must be > t_in");
+    }
+    /* The controller's table check: the path direction must be a unit vector. */
+    {
+        size_t len = with_value(g_text, sizeof g_text, K_PATH_DIRECTION, "0.6 0 0.6");
+        (void)expect_fail("table check: path_direction not a unit vector", g_text, len,
+                          "path_direction must be a unit vector");
     }
     /* Cross-key: margin_out >= margin_in (0.002 in the valid file). */
     {
