@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import re
 
 import matplotlib
@@ -72,6 +73,34 @@ def test_report_shows_every_figure_and_outcome(scenario_out, results):
         assert (scenario_out / "figures" / f"{name}.svg").is_file()
     assert len(re.findall(r'class="(pass|fail)"', text)) >= 2 * len(OUTCOME_KEYS)
     assert {o.key for o in listed} == set(results)
+
+
+def test_report_reads_the_analysis_of_the_same_code_and_the_sweep(scenario_out, tmp_path):
+    # the frozen-pole table takes an analysis only when it was made with the generated code of
+    # the log; the sweep table lists what the sweep's JSON says
+    import shutil
+
+    from codegen.paper.report import BEYOND_COMPARISONS
+
+    out = tmp_path / "out"
+    shutil.copytree(scenario_out, out)
+    refs = list(dict.fromkeys(r for _, rs, _, _ in BEYOND_COMPARISONS for r in rs))
+    for i, ref in enumerate(refs):
+        digest = json.loads((out / f"{ref}.json").read_text())["code_digest"]
+        growth = {g: {"max_re": 0.25 + i, "integral": 0.5, "factor": 1.5} for g in ("base", "tip", "self")}
+        (out / "analysis" / ref).parent.mkdir(parents=True, exist_ok=True)
+        (out / "analysis" / f"{ref}.json").write_text(json.dumps({"code_digest": digest, "frozen_growth": growth}))
+    summary = {"paper": {"completed": {"MC": 3, "switching-free": 5}, "missed": [4], "paths": 6}}
+    (out / "sweep").mkdir()
+    (out / "sweep" / "toy.json").write_text(json.dumps({"model": "toy", "summary": summary}))
+    text = write_report(out)[0].read_text()
+    assert text.count("x1.5</td>") == 3 * len(refs) and f"{0.25 + len(refs) - 1:.3g} 1/s" in text
+    assert "<td>toy</td><td>paper</td><td>MC 3/6, switching-free 5/6</td><td>[4]</td>" in text
+
+    stale = out / "analysis" / f"{refs[0]}.json"
+    stale.write_text(json.dumps({"code_digest": "sha256:other", "frozen_growth": {}}))
+    text = write_report(out)[0].read_text()
+    assert f"{refs[0]} is not analysed with the generated code of its log" in text and "x1.5</td>" not in text
 
 
 @pytest.mark.parametrize("key", OUTCOME_KEYS)

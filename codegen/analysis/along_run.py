@@ -149,9 +149,13 @@ def _frozen_growth(points):
         re = np.array([_active(p)["abscissa_by_group"][g] or 0.0 for p in points])
         tol = np.array([_active(p)["marginal_tol"] for p in points])
         integral = float(np.trapezoid(np.where(re > tol, re, 0.0), t))
-        factor = math.exp(integral) if integral < 700.0 else None  # beyond a double's range
-        out[g] = {"max_re": float(re.max()), "integral": integral, "factor": factor}
+        out[g] = {"max_re": float(re.max()), "integral": integral, "factor": growth_factor(integral)}
     return out
+
+
+def growth_factor(integral):
+    """``exp(integral)``, or ``None`` beyond a double's range (JSON has no infinity)."""
+    return math.exp(integral) if integral < 700.0 else None
 
 
 def format_growth(x):
@@ -370,7 +374,7 @@ def analyze(ref, out_dir=OUT_DIR, *, log_dir=None, points=DEFAULT_POINTS, bode_t
     self_motion = [_self_motion_record(loop, pts[r], gains(r), kl, r, exit_row) for r in rows]
     result = {
         "ref": scenario.ref, "model": model.name, "scenario": scenario.name,
-        "description": scenario.description,
+        "description": scenario.description, "code_digest": run.metrics["code_digest"],
         "run": _run_summary(scenario, run),
         "linearisation": {
             "states": loop.state_names, "inputs": loop.input_names, "outputs": loop.output_names,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import html
+import json
 from pathlib import Path
 
 import casadi as ca
@@ -11,6 +12,7 @@ import pinocchio as pin
 from .. import __version__
 from . import figures
 from . import outcomes
+from ..analysis.along_run import format_growth, growth_factor
 from ..logs import load_run
 from ..paths import OUT_DIR, relative
 from ..scenario import load_scenario
@@ -135,7 +137,7 @@ def _comparison(title, refs, name, runs, items):
             _table(("claim", "measured here", "result"), _outcome_rows(items))]
 
 
-def _beyond_section(runs):
+def _beyond_section(runs, out_dir):
     """The switching-free law (ours): its claims, its comparisons, and its closed form against
     the reference QP with the torque limits along each of its runs."""
     from ..reference.qp import compare_along_run
@@ -156,7 +158,51 @@ def _beyond_section(runs):
     parts += ["<h3>The closed form against the reference QP (Clarabel) with the torque limits</h3>",
               _table(("run", "rows compared", "largest relative difference of qddot", "rows with a binding limit",
                       "largest torque / limit", "QP tip residual"), rows)]
-    return parts
+    return parts + _frozen_poles_section(runs, out_dir) + _sweep_section(out_dir)
+
+
+def _frozen_poles_section(runs, out_dir):
+    """Where the frozen linearised loop of each run of the comparisons has a pole with a positive
+    real part, and how much it could amplify (the analysis' frozen growth), from ``fbm analyze``."""
+    head = "<h3>Frozen poles along the runs, in the mode run (fbm analyze)</h3>"
+    rows, largest = [], {True: 0.0, False: 0.0}
+    for ref in dict.fromkeys(r for _, refs, _, _ in BEYOND_COMPARISONS for r in refs):
+        path = Path(out_dir) / "analysis" / f"{ref}.json"
+        result = json.loads(path.read_text()) if path.is_file() else None
+        if result is None or result.get("code_digest") != runs[ref].metrics["code_digest"]:
+            return [head, f"<p>{ref} is not analysed with the generated code of its log: <code>make analyze</code> "
+                    "writes what this table reads.</p>"]
+        growth = result["frozen_growth"] or {}
+        sr = load_scenario(ref).params["outside_mode"] == "sr"
+        largest[sr] = max([largest[sr]] + [g["integral"] for g in growth.values()])
+        rows.append((ref, *(f"{g['max_re']:.3g} 1/s, x{format_growth(g)}" if g else "-"
+                            for g in (growth.get(k) for k in ("base", "tip", "self")))))
+    return [head, "<p>Per group of poles: the largest real part along the run and the frozen growth "
+            "exp(integral of max(Re, 0) dt), the factor the worst pole would amplify a perturbation by if the "
+            "loop stayed frozen (not a proof either way: docs/analysis.md). Largest growth here: "
+            f"x{_growth_of(largest[True])} with the switching-free law, x{_growth_of(largest[False])} with the "
+            "paper's laws.</p>",
+            _table(("run", "base", "tip", "self-motion"), rows)]
+
+
+def _growth_of(integral):
+    return format_growth({"integral": integral, "factor": growth_factor(integral)})
+
+
+def _sweep_section(out_dir):
+    """The path sweep's summary per model and duration, from ``fbm sweep``."""
+    head = "<h3>Other paths: the sweep (fbm sweep, docs/sweep.md)</h3>"
+    rows = []
+    for path in sorted((Path(out_dir) / "sweep").glob("*.json")):
+        result = json.loads(path.read_text())
+        for duration, s in result["summary"].items():
+            rows.append((html.escape(result["model"]), html.escape(duration),
+                         ", ".join(f"{html.escape(law)} {n}/{s['paths']}" for law, n in s["completed"].items()),
+                         html.escape(str(s["missed"] or "none"))))
+    if not rows:
+        return [head, "<p>Not run yet: <code>make sweep</code>.</p>"]
+    return [head, _table(("model", "duration", "paths completed", "completed by a paper law, not by the "
+                          "switching-free law"), rows)]
 
 
 def write_report(out_dir=OUT_DIR, analysis=None):
@@ -185,7 +231,7 @@ def write_report(out_dir=OUT_DIR, analysis=None):
               "<img src='figures/fig_singularity_locus.png' alt='locus'>",
               "<p>Computed from the generated <code>planar3_detA</code> and <code>planar3_tip</code>: the tip "
               "positions where det A = 0 with the first joint at its current angle.</p>"]
-    parts += _beyond_section(runs)
+    parts += _beyond_section(runs, out_dir)
     if analysis is not None and Path(analysis).is_file():
         link = Path(analysis).resolve().relative_to(out_dir.resolve()).as_posix()
         parts.append(f"<h2>Stability analysis</h2><p>Linearised closed loop along the runs, switching "
