@@ -72,18 +72,19 @@ def _cmd_sweep(args):
         sections.append(format_markdown(sweep(model, count=args.paths, seed=args.seed, out_dir=args.out)))
         print(sections[-1], flush=True)
     if args.markdown:
-        Path(args.markdown).write_text(SWEEP_PAGE + "\n".join(sections))
+        command = f"fbm sweep {' '.join(args.models)} --markdown {args.markdown}"
+        Path(args.markdown).write_text(SWEEP_PAGE.format(command=command) + "\n".join(sections))
         print(f"written: {args.markdown}")
 
 
 #: The head of the page `fbm sweep --markdown` writes (docs/sweep.md by `make sweep`).
 SWEEP_PAGE = """# The path sweep: the paper's switching and the switching-free law on other paths
 
-Written by `make sweep` (`fbm sweep planar3 jemrms_sfa --markdown docs/sweep.md`); do not edit.
+Written by `{command}` (`make sweep`); do not edit.
 Straight tip paths drawn with a fixed seed through or near the dynamic singularity
-(`codegen/sim/sweep.py` says how), each run with the paper's switching as the shipped scenarios
-set it (their hand-set times and thresholds: they were tuned for the paper's path) and with the
-switching-free law, with the paper's durations. A cell is the peak base deflection (m or rad) /
+(`codegen/sim/sweep.py` says how), each run by the laws of the model's `sweep.toml`: the paper's
+switching as the shipped scenarios set it (their hand-set times and thresholds: they were tuned
+for the paper's path) and the switching-free law, with the paper's durations. A cell is the peak base deflection (m or rad) /
 the peak tip error / the peak torque over its limit of a run that completes (final tip error
 under 1 mm), or how and when it ended otherwise.
 

@@ -90,7 +90,8 @@ def test_report_reads_the_analysis_of_the_same_code_and_the_sweep(scenario_out, 
         growth = {g: {"max_re": 0.25 + i, "integral": 0.5, "factor": 1.5} for g in ("base", "tip", "self")}
         (out / "analysis" / ref).parent.mkdir(parents=True, exist_ok=True)
         (out / "analysis" / f"{ref}.json").write_text(json.dumps({"code_digest": digest, "frozen_growth": growth}))
-    summary = {"paper": {"completed": {"MC": 3, "switching-free": 5}, "missed": [4], "paths": 6}}
+    summary = {"paper": {"completed": {"MC": 3, "switching-free": 5}, "missed": [4], "paths": 6,
+                         "switching_free": "switching-free"}}
     (out / "sweep").mkdir()
     (out / "sweep" / "toy.json").write_text(json.dumps({"model": "toy", "summary": summary}))
     text = write_report(out)[0].read_text()

@@ -3,6 +3,8 @@ thinned log keeps what it says, the drawn paths meet their criteria, and the sum
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -23,14 +25,42 @@ def _record(**outcomes):
 
 
 def test_summary_counts_the_completed_paths_and_the_misses():
-    sf = sweep.SWITCHING_FREE
+    sf = "switching-free"
     records = [_record(**{"A": True, "B": False, sf: True}),
                _record(**{"A": True, "B": True, sf: False}),
                _record(**{"A": False, "B": False, sf: True}),
                _record(**{"A": False, "B": False, sf: False})]
-    s = sweep.summarise(records)["paper"]
+    s = sweep.summarise(records, {"paper": sf})["paper"]
     assert s["completed"] == {"A": 2, "B": 1, sf: 2}
     assert s["missed"] == [1] and s["only_switching_free"] == [2] and s["paths"] == 4
+    # without a switching-free law there is nothing to compare
+    assert "missed" not in sweep.summarise(records, {"paper": None})["paper"]
+
+
+def test_sweep_laws_come_from_the_model_file_in_its_order():
+    laws, sf = sweep.sweep_laws("planar3")
+    assert list(laws) == ["slow", "fast"]
+    assert laws["slow"] == (("VS", "planar3/slow_vs"), ("VS off inside", "planar3/slow_vs_off"),
+                            ("switching-free", "planar3/slow_sr"))
+    assert sf == {"slow": "switching-free", "fast": "switching-free"}
+
+
+@pytest.mark.parametrize("text, message", [
+    ("[slow]\nVS = 3\n", "[slow] must be a table of label"),
+    ("slow = 1\n", "[slow] must be a table of label"),
+    ("", "no duration"),
+    ("[slow\n", "not TOML"),
+    ('[slow]\na = "slow_sr"\nb = "fast_sr"\n', "has 2 switching-free laws"),
+])
+def test_a_bad_sweep_file_is_refused_with_what_was_expected(tmp_path, monkeypatch, text, message):
+    import shutil
+
+    folder = tmp_path / "planar3"
+    shutil.copytree(sweep.model_dir("planar3"), folder)
+    (folder / "sweep.toml").write_text(text)
+    monkeypatch.setattr(sweep, "model_dir", lambda name: folder)
+    with pytest.raises(sweep.SweepError, match=re.escape(message)):
+        sweep.sweep_laws("planar3")
 
 
 def test_a_run_that_ends_off_its_goal_is_not_completed():

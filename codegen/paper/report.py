@@ -198,10 +198,10 @@ def _sweep_section(out_dir):
         for duration, s in result["summary"].items():
             rows.append((html.escape(result["model"]), html.escape(duration),
                          ", ".join(f"{html.escape(law)} {n}/{s['paths']}" for law, n in s["completed"].items()),
-                         html.escape(str(s["missed"] or "none"))))
+                         html.escape("-" if s["switching_free"] is None else str(s["missed"] or "none"))))
     if not rows:
         return [head, "<p>Not run yet: <code>make sweep</code>.</p>"]
-    return [head, _table(("model", "duration", "paths completed", "completed by a paper law, not by the "
+    return [head, _table(("model", "duration", "paths completed", "completed by another law, not by the "
                           "switching-free law"), rows)]
 
 

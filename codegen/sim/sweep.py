@@ -7,41 +7,55 @@ otherwise) and a length (0.5 to 1 times the model's path). A path is kept when t
 pseudo-inverse follower on a still base (what every law does with the tip) reaches its goal
 without a kinematic singularity and when it passes through or near the dynamic singularity:
 ``det A`` changes sign, or the reaction margin falls below a quarter of its value at the start.
-Every kept path is then run, with the paper's durations, by each law of :data:`LAWS` (the
-shipped scenarios' settings, only the path changed), metrics only.
+Every kept path is then run by each law of the model's ``sweep.toml`` (:func:`sweep_laws`: the
+settings and durations of shipped scenarios, only the path changed), metrics only.
 """
 
 from __future__ import annotations
 
 import json
+import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from ..emit.compiled import load_compiled
+from ..errors import ModelFileError
 from ..model import load_model
-from ..paths import OUT_DIR
+from ..paths import OUT_DIR, model_dir
 from ..scenario import load_scenario
 from .simulate import run_scenario
 
-#: Per model: the durations (label, template scenario) and, per duration, the laws run on every
-#: path (label, scenario whose settings are used). The paper's switching is the shipped scenarios'.
-LAWS = {
-    "planar3": {
-        "slow": (("VS", "planar3/slow_vs"), ("VS off inside", "planar3/slow_vs_off"),
-                 ("switching-free", "planar3/slow_sr")),
-        "fast": (("VS off inside", "planar3/fast_vs_off"), ("MC inside", "planar3/fast_mc"),
-                 ("switching-free", "planar3/fast_sr")),
-    },
-    "jemrms_sfa": {
-        "paper": (("VS off inside (Sim. A)", "jemrms_sfa/sim_a"), ("MC 8-15 s, printed", "jemrms_sfa/sim_b_printed"),
-                  ("MC 8-15 s, damped (ours)", "jemrms_sfa/sim_b"),
-                  ("MC on the margin (ours)", "jemrms_sfa/sim_b_auto"), ("switching-free", "jemrms_sfa/sim_sr")),
-    },
-}
-#: The label of the switching-free law in :data:`LAWS`.
-SWITCHING_FREE = "switching-free"
+class SweepError(ModelFileError):
+    """A model's ``sweep.toml`` is missing or does not name its laws as expected, or the model
+    has too few paths that pass near its singularity."""
+
+
+def sweep_laws(model_name):
+    """The laws of a model's sweep, from ``models/<model>/sweep.toml``: per duration (a table) the
+    ``(label, scenario)`` pairs in the file's order, and the label of the switching-free law (the
+    scenario that runs ``sr`` everywhere; ``None`` if there is none)."""
+    path = model_dir(model_name) / "sweep.toml"
+    if not path.is_file():
+        raise SweepError(f"{path} not found: a sweep needs, per duration, a table of labels and "
+                             "scenarios (label = \"<scenario name>\")")
+    try:
+        table = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as e:
+        raise SweepError(f"{path}: not TOML ({e})") from None
+    laws, switching_free = {}, {}
+    for duration, entries in table.items():
+        if not isinstance(entries, dict) or not entries or not all(isinstance(v, str) for v in entries.values()):
+            raise SweepError(f"{path}: [{duration}] must be a table of label = \"<scenario name>\"")
+        laws[duration] = tuple((label, f"{model_name}/{name}") for label, name in entries.items())
+        sr = [label for label, ref in laws[duration] if load_scenario(ref).params["outside_mode"] == "sr"]
+        if len(sr) > 1:
+            raise SweepError(f"{path}: [{duration}] has {len(sr)} switching-free laws ({sr}); expected at most one")
+        switching_free[duration] = sr[0] if sr else None
+    if not laws:
+        raise SweepError(f"{path}: no duration (expected at least one table)")
+    return laws, switching_free
 
 
 @dataclass(frozen=True)
@@ -118,7 +132,8 @@ def draw_paths(model_name, count, seed=0, spread=0.4, max_tries=400):
                 and (crossings > 0 or ratio < 0.25)):
             paths.append(TipPath(start, direction, float(length), crossings, ratio))
     if len(paths) < count:
-        raise RuntimeError(f"{model_name}: only {len(paths)} of {count} paths found in {max_tries} tries")
+        raise SweepError(f"{model_name}: only {len(paths)} of {count} paths through or near the dynamic "
+                         f"singularity found in {max_tries} draws (expected {count}: ask for fewer paths)")
     return paths
 
 
@@ -137,44 +152,46 @@ def completed(run):
 
 
 def sweep(model_name, count=20, seed=0, out_dir=OUT_DIR):
-    """Draw the paths of a model and run every law of :data:`LAWS` on each.
+    """Draw the paths of a model and run every law of its ``sweep.toml`` on each.
 
     Returns
     -------
     dict
         ``model``, ``seed``, ``paths`` (start, direction, length, crossings, margin ratio, and per
-        duration and law the run's metrics) and ``summary`` (per duration and law: paths
-        completed; and whether the switching-free law completes every path some paper law
-        completes). Also written to ``out_dir/sweep/<model>.json``.
+        duration and law the run's metrics) and ``summary`` (:func:`summarise`). Also written to
+        ``out_dir/sweep/<model>.json``.
     """
+    laws_by_duration, switching_free = sweep_laws(model_name)
     paths = draw_paths(model_name, count, seed)
     folder = Path(out_dir) / "sweep"
     records = []
     for i, path in enumerate(paths):
         runs = {duration: {label: _run(template, f"sweep-{i:02d}-{duration}-{j}", path, folder)
                            for j, (label, template) in enumerate(laws)}
-                for duration, laws in LAWS[model_name].items()}
+                for duration, laws in laws_by_duration.items()}
         records.append({"start": path.start.tolist(), "direction": path.direction.tolist(),
                         "length": path.length, "crossings": path.crossings, "margin_ratio": path.margin_ratio,
                         "runs": runs})
-    result = {"model": model_name, "seed": seed, "paths": records, "summary": summarise(records)}
+    result = {"model": model_name, "seed": seed, "paths": records, "summary": summarise(records, switching_free)}
     folder.mkdir(parents=True, exist_ok=True)
     (folder / f"{model_name}.json").write_text(json.dumps(result, indent=1) + "\n")
     return result
 
 
-def summarise(records):
-    """Per duration and law, the paths completed; and for the switching-free law, the paths some
-    paper law completes that it does not (``missed``) and the ones only it completes."""
+def summarise(records, switching_free):
+    """Per duration and law, the paths completed; and for the switching-free law
+    (``switching_free``: its label per duration, or ``None``), the paths some other law completes
+    that it does not (``missed``) and the ones only it completes."""
     out = {}
     for duration in records[0]["runs"]:
         laws = list(records[0]["runs"][duration])
         done = {law: [i for i, r in enumerate(records) if completed(r["runs"][duration][law])] for law in laws}
-        others = set().union(*(set(done[law]) for law in laws if law != SWITCHING_FREE))
-        mine = set(done[SWITCHING_FREE])
-        out[duration] = {"completed": {law: len(v) for law, v in done.items()},
-                         "missed": sorted(others - mine), "only_switching_free": sorted(mine - others),
-                         "paths": len(records)}
+        out[duration] = {"completed": {law: len(v) for law, v in done.items()}, "paths": len(records),
+                         "switching_free": switching_free[duration]}
+        if switching_free[duration] is not None:
+            others = set().union(*(set(done[law]) for law in laws if law != switching_free[duration]))
+            mine = set(done[switching_free[duration]])
+            out[duration].update(missed=sorted(others - mine), only_switching_free=sorted(mine - others))
     return out
 
 
@@ -183,9 +200,11 @@ def format_markdown(result):
     lines = [f"### {result['model']} ({len(result['paths'])} paths, seed {result['seed']})", ""]
     for duration, s in result["summary"].items():
         laws = list(s["completed"])
+        compared = "" if s["switching_free"] is None else (
+            f"; paths another law completes and the switching-free law does not: {s['missed'] or 'none'}; "
+            f"completed by the switching-free law only: {s['only_switching_free'] or 'none'}")
         lines += [f"**{duration}**: completed " + ", ".join(f"{law} {s['completed'][law]}/{s['paths']}" for law in laws)
-                  + f"; paths a paper law completes and the switching-free law does not: {s['missed'] or 'none'}; "
-                  f"completed by the switching-free law only: {s['only_switching_free'] or 'none'}.", "",
+                  + compared + ".", "",
                   "| path | crossings | margin min/start | " + " | ".join(laws) + " |",
                   "|---|---|---|" + "---|" * len(laws)]
         for i, r in enumerate(result["paths"]):
