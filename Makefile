@@ -28,6 +28,10 @@ TEST_HEADERS := $(wildcard runtime_c/tests/*.h)
 CTEST_CFLAGS := $(filter-out -O2,$(RUNTIME_CFLAGS)) -O1 -g \
 	-fsanitize=address,undefined,float-divide-by-zero -fno-sanitize-recover=all
 CTESTS := test_ctl test_params
+# C tests of the runtime's own logic, linked with a test double of the generated functions
+# (runtime_c/tests/model_double.c) instead of the model's C: scripted law outputs for the
+# supervisor, closed-form oscillators for the plant.
+CTESTS_DOUBLE := test_traj test_plant test_supervisor
 
 # What generation runs: a change here reruns `fbm generate`, which leaves the files alone when
 # the C it makes is the same (their digests cover the model's inputs and the C, not these).
@@ -35,7 +39,7 @@ GEN_SOURCES := $(wildcard codegen/*.py codegen/derive/*.py codegen/emit/*.py) co
 SHARED_LIBS := $(foreach m,$(MODELS),build/$(m)/lib$(m).so)
 STATIC_LIBS := $(foreach m,$(MODELS),build/$(m)/lib$(m).a)
 SIL_EXES := $(foreach m,$(MODELS),build/$(m)/fbm_sil)
-CTEST_EXES := $(foreach m,$(MODELS),$(foreach t,$(CTESTS),build/$(m)/tests/$(t)))
+CTEST_EXES := $(foreach m,$(MODELS),$(foreach t,$(CTESTS) $(CTESTS_DOUBLE),build/$(m)/tests/$(t)))
 MANIFESTS := $(foreach m,$(MODELS),generated/$(m)/manifest.json)
 # The paper's six simulations and the two other versions of Sim. B (the report reads their logs).
 PAPER_SCENARIOS := planar3/slow_vs planar3/slow_vs_off planar3/fast_vs_off planar3/fast_mc \
@@ -104,6 +108,12 @@ build/$(1)/tests/%: runtime_c/tests/%.c $(addprefix runtime_c/,$(RUNTIME_LIB_SRC
 	@mkdir -p $$(@D)
 	$(CC) $(CTEST_CFLAGS) -DFBM_MODEL_HEADER='"$(1)_model.h"' -Igenerated/$(1) -Iruntime_c \
 		$$< $(addprefix runtime_c/,$(RUNTIME_LIB_SRC)) build/$(1)/lib$(1).a -o $$@ -lm
+
+$(foreach t,$(CTESTS_DOUBLE),build/$(1)/tests/$(t)): build/$(1)/tests/%: runtime_c/tests/%.c runtime_c/tests/model_double.c \
+		$(addprefix runtime_c/,$(RUNTIME_LIB_SRC)) $(RUNTIME_HEADERS) $(TEST_HEADERS) generated/$(1)/manifest.json
+	@mkdir -p $$(@D)
+	$(CC) $(CTEST_CFLAGS) -DFBM_MODEL_HEADER='"$(1)_model.h"' -Igenerated/$(1) -Iruntime_c \
+		$$< runtime_c/tests/model_double.c $(addprefix runtime_c/,$(RUNTIME_LIB_SRC)) -o $$@ -lm
 endef
 $(foreach m,$(MODELS),$(eval $(call model_rules,$(m))))
 

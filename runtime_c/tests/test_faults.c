@@ -120,9 +120,6 @@ static int torque_equal(const double a[FBM_NA], const double b[FBM_NA])
     return memcmp(a, b, sizeof(double) * FBM_NA) == 0;
 }
 
-/* a == b without -Wfloat-equal's complaint (the tests mean exact equality). */
-static int same(double a, double b) { return !(a < b) && !(a > b); }
-
 /* The controller at rest, one good step done at t = 0; tau is that step's torque. */
 static int begin(const ctl_params_t *p, double tau[FBM_NA])
 {
