@@ -72,7 +72,7 @@ class ReferenceLoop:
         self.law = Quintic(0.0, self.p["duration"])
         self.mode = MODES["vs"]
         self.entered = self.inside = self.armed = False
-        self.entries = 0
+        self.entries = self.switches = 0  # entries so far; entries and exits (mode_switches)
         self.t_in = self.t_out = -1.0
         self.s = self.s_prev = 0.0
         self.mom_hold = np.zeros(self.model.control.momentum_rows(k))
@@ -104,6 +104,7 @@ class ReferenceLoop:
                 self.entered = self.inside = True
                 self.t_in = t if self.entries == 0 else self.t_in
                 self.entries += 1
+                self.switches += 1
                 self.mode = MODES[p["inside_mode"]]
                 self.armed = self._arms_exit(out)
                 self.mom_hold = np.array(out["momentum"], float)
@@ -114,6 +115,7 @@ class ReferenceLoop:
                      "margin_above": self.armed and out["margin"] >= p["margin_out"]}[p["exit"]]
             if leave:
                 self.inside, self.t_out = False, t
+                self.switches += 1
                 if p["replan"]:
                     self._replan(t)
                 self.mode = MODES["vs"]
