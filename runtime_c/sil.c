@@ -88,18 +88,18 @@ static void write_header(FILE *f)
 static void write_numbers(FILE *f, const double *x, int n)
 {
     int i;
-    for (i = 0; i < n; ++i) fprintf(f, ",%.12g", x[i]);
+    for (i = 0; i < n; ++i) fprintf(f, ",%.17g", x[i]);
 }
 
 static void write_row(FILE *f, double t, int status, const double q[FBM_NV], const double v[FBM_NV],
                       const double tau[FBM_NA], const double tip[3], const ctl_telemetry_t *tel)
 {
     /* in the order of COLUMNS */
-    fprintf(f, "%.12g,%d,%d", t, tel->mode, status);
+    fprintf(f, "%.17g,%d,%d", t, tel->mode, status);
     write_numbers(f, q, FBM_NV);
     write_numbers(f, v, FBM_NV);
     write_numbers(f, tau, FBM_NA);
-    fprintf(f, ",%.12g,%.12g", tel->det_a, tel->margin);
+    fprintf(f, ",%.17g,%.17g", tel->det_a, tel->margin);
     write_numbers(f, tip, 3);
     write_numbers(f, tel->ref + FBM_REF_P_D, 3);
     write_numbers(f, tel->vdot_b, FBM_NB);
@@ -107,7 +107,7 @@ static void write_row(FILE *f, double t, int status, const double q[FBM_NV], con
     write_numbers(f, tel->mom_hold, FBM_NMOM);
     write_numbers(f, &tel->kl, 1);
     write_numbers(f, tel->ref, FBM_NREF);
-    fprintf(f, ",%.12g,%u\n", tel->s, tel->health.flags);
+    fprintf(f, ",%.17g,%u\n", tel->s, tel->health.flags);
 }
 
 static void update_metrics(metrics_t *m, const double q[FBM_NV], const double tip[3],
@@ -136,7 +136,7 @@ static void write_list(FILE *f, const char *key, const double *x, int n)
 {
     int i;
     fprintf(f, "  \"%s\": [", key);
-    for (i = 0; i < n; ++i) fprintf(f, "%s%.12g", i ? ", " : "", x[i]);
+    for (i = 0; i < n; ++i) fprintf(f, "%s%.17g", i ? ", " : "", x[i]);
     fputs("],\n", f);
 }
 
@@ -153,16 +153,16 @@ static void write_json(FILE *f, const metrics_t *m, const sil_params_t *p, doubl
     fputs("],\n", f);
     fprintf(f, "  \"status\": \"%s\",\n", m->breakdown ? "breakdown" : "completed");
     fprintf(f, "  \"reason\": \"%s\",\n", m->reason);
-    fprintf(f, "  \"final_time\": %.12g,\n", m->final_time);
-    fprintf(f, "  \"planned_time\": %.12g,\n", p->ctl.duration + p->rest);
+    fprintf(f, "  \"final_time\": %.17g,\n", m->final_time);
+    fprintf(f, "  \"planned_time\": %.17g,\n", p->ctl.duration + p->rest);
     fprintf(f, "  \"steps\": %lu,\n", m->steps);
-    fprintf(f, "  \"dt\": %.12g,\n", p->ctl.dt);
+    fprintf(f, "  \"dt\": %.17g,\n", p->ctl.dt);
     write_list(f, "max_base_deflection", m->max_deflection, FBM_NB);
-    fprintf(f, "  \"max_tip_error\": %.12g,\n", m->max_tip_error);
+    fprintf(f, "  \"max_tip_error\": %.17g,\n", m->max_tip_error);
     write_list(f, "max_tip_error_axis", m->max_tip_error_axis, 3);
-    fprintf(f, "  \"final_tip_error\": %.12g,\n", m->final_tip_error);
-    fprintf(f, "  \"t_in\": %.12g,\n", m->t_in);
-    fprintf(f, "  \"t_out\": %.12g,\n", m->t_out);
+    fprintf(f, "  \"final_tip_error\": %.17g,\n", m->final_tip_error);
+    fprintf(f, "  \"t_in\": %.17g,\n", m->t_in);
+    fprintf(f, "  \"t_out\": %.17g,\n", m->t_out);
     fprintf(f, "  \"entries\": %d,\n", m->entries);
     fprintf(f, "  \"saturations\": %lu,\n", m->health.saturations);
     fprintf(f, "  \"input_faults\": %lu,\n", m->health.input_faults);

@@ -9,9 +9,8 @@ import fixture_models
 from codegen.emit.compiled import load_compiled
 from codegen.emit.derived import derived_functions
 from codegen.emit.generate import generate
-from codegen.model import load_model
 from codegen.paths import REPO_ROOT, generated_dir
-from helpers import ALL_MODELS, SHIPPED_MODELS, NumericReference, require_built
+from helpers import ALL_MODELS, SHIPPED_MODELS, NumericReference, model_named, require_built
 
 
 @pytest.fixture(scope="session")
@@ -31,27 +30,37 @@ def scenario_out(tmp_path_factory):
 
 
 @pytest.fixture(scope="session")
-def fixture_build(tmp_path_factory):
+def build_outside(tmp_path_factory):
+    """``build(name)``: model ``name`` of ``fixture_models.OUTSIDE`` written, generated and compiled
+    in a temporary folder, once per session; returns (model file, generated folder, library)."""
+    built = {}
+
+    def build(name):
+        if name not in built:
+            root = tmp_path_factory.mktemp(name)
+            model_file = fixture_models.write(name, root / "model")
+            folder = generate(model_file, destination=root / "generated")
+            built[name] = (model_file, folder, fixture_models.compile_shared(folder, root / "lib" / f"lib{name}.so"))
+        return built[name]
+    return build
+
+
+@pytest.fixture(scope="session")
+def fixture_build(build_outside):
     """The fixture model written, generated and compiled in a temporary folder."""
-    root = tmp_path_factory.mktemp(fixture_models.NAME)
-    model_file = fixture_models.write_fixture(root / "model")
-    folder = generate(model_file, destination=root / "generated")
-    library = fixture_models.compile_shared(folder, root / "lib" / f"lib{fixture_models.NAME}.so")
-    return model_file, folder, library
+    return build_outside(fixture_models.NAME)
 
 
 @pytest.fixture(scope="session", params=ALL_MODELS)
 def model(request):
-    if request.param == fixture_models.NAME:
-        return load_model(request.getfixturevalue("fixture_build")[0])
-    return load_model(request.param)
+    return model_named(request.param, request)
 
 
 @pytest.fixture(scope="session")
 def generated_files(model, request):
     """(folder of the generated C, built shared library) of the model under test."""
-    if model.name == fixture_models.NAME:
-        return request.getfixturevalue("fixture_build")[1:]
+    if model.name in fixture_models.OUTSIDE:
+        return request.getfixturevalue("build_outside")(model.name)[1:]
     return generated_dir(model.name), REPO_ROOT / "build" / model.name / f"lib{model.name}.so"
 
 

@@ -1,12 +1,20 @@
-"""A model that is not shipped in models/: a 4R planar arm on a 2-DOF (x, y) flexible base.
+"""Models that are not shipped in models/, written, generated and compiled by the suite.
 
-It exists to show that a model is data, not code: the same pipeline derives, generates,
-compiles and validates it with nothing specific to it.
+- ``fixture_xy4r``: a 4R planar arm on a 2-DOF (x, y) flexible base. It exists to show that a
+  model is data, not code: the same pipeline derives, generates, compiles and validates it with
+  nothing specific to it.
+- Copies of planar3 with one generation-time choice changed (:data:`PLANAR3_VARIANTS`): every
+  option of ``[control]`` other than the shipped models' defaults, and a non-zero gravity. The
+  shipped models all use the defaults and zero gravity, so without these the other branches of
+  the derivation would never be generated.
 """
 
 from __future__ import annotations
 
+import shutil
 import subprocess
+
+from codegen.paths import model_dir
 
 NAME = "fixture_xy4r"
 LINK = 0.25   # m, assumption for a test fixture
@@ -108,10 +116,46 @@ def write_fixture(folder):
     return folder / "model.toml"
 
 
+#: name: (the choice changed, its value). The copy of planar3 is named ``name``.
+PLANAR3_VARIANTS = {
+    "planar3_eq37": ("zeta", "eq37"),
+    "planar3_neglect": ("base_acceleration", "neglect"),
+    "planar3_delayed": ("base_acceleration", "delayed"),
+    "planar3_beta_n": ("nullspace", "beta_n"),
+    # in the plane of the arm, with a component along the base's axis: it loads both rows of eq. 1
+    "planar3_gravity": ("gravity", [1.5, -9.81, 0.0]),
+}
+#: Every model the suite builds outside models/.
+OUTSIDE = (NAME, *PLANAR3_VARIANTS)
+
+
+def write_planar3_variant(name, folder):
+    """Write a copy of planar3 with the change of :data:`PLANAR3_VARIANTS` ``name`` into
+    ``folder``; return its model file."""
+    key, value = PLANAR3_VARIANTS[name]
+    folder.mkdir(parents=True, exist_ok=True)
+    shutil.copy(model_dir("planar3") / "planar3.urdf", folder / "planar3.urdf")
+    text = (model_dir("planar3") / "model.toml").read_text()
+    if key == "gravity":
+        edit = ("gravity = [0.0, 0.0, 0.0]", f"gravity = {value}")
+    else:  # the shipped file leaves every choice of [control] at its default
+        edit = ('mc_momentum = "coupling"', f'mc_momentum = "coupling"\n{key} = "{value}"')
+    for old, new in (('name = "planar3"', f'name = "{name}"'), edit):
+        assert text.count(old) == 1, f"planar3's model.toml no longer has {old!r} once"
+        text = text.replace(old, new)
+    (folder / "model.toml").write_text(text)
+    return folder / "model.toml"
+
+
+def write(name, folder):
+    """Write model ``name`` of :data:`OUTSIDE` into ``folder``; return its model file."""
+    return write_fixture(folder) if name == NAME else write_planar3_variant(name, folder)
+
+
 def compile_shared(generated, library):
     """Compile generated C into a shared library with the project's flags for generated code."""
     library.parent.mkdir(parents=True, exist_ok=True)
-    source = generated / f"{NAME}.c"
+    source = generated / library.name.removeprefix("lib").replace(".so", ".c")
     subprocess.run(["cc", "-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror",
                     "-Wno-unused-parameter", "-O1", "-fPIC", "-shared", str(source), "-o", str(library),
                     "-lm"], check=True)

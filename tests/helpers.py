@@ -16,6 +16,8 @@ from codegen.contract import input_layout, pack_gains
 SHIPPED_MODELS = ["planar3", "jemrms_sfa"]
 #: Every model the generic tests run on: the shipped ones and a fixture kept outside models/.
 ALL_MODELS = SHIPPED_MODELS + [fixture_models.NAME]
+#: Copies of planar3 with each other generation-time choice (fixture_models.PLANAR3_VARIANTS).
+OPTION_MODELS = list(fixture_models.PLANAR3_VARIANTS)
 N_STATES = 128
 
 
@@ -33,6 +35,16 @@ def require_built(path, command, newer_than=()):
     if os.environ.get("FBM_REQUIRE_BUILDS"):
         pytest.fail(reason)
     pytest.skip(reason)
+
+
+def model_named(name, request):
+    """The validated model ``name``: shipped, or one the suite builds outside models/ (the
+    ``build_outside`` fixture)."""
+    from codegen.model import load_model
+
+    if name in fixture_models.OUTSIDE:
+        return load_model(request.getfixturevalue("build_outside")(name)[0])
+    return load_model(name)
 
 
 def assert_rel(actual, expected, tol, what=""):
@@ -80,6 +92,20 @@ def random_control_inputs(model, count=N_STATES, seed=1):
         out.append({"q_all": q, "v_all": v, "ref": ref, "mom_hold": mom_hold, "gains": gains,
                     "vdot_b_meas": vdot_b_meas})
     return out
+
+
+def nullspace_condition(reference, q):
+    """Condition number of ``H_bm P_Je H_bm^T``, what the VS law inverts (k x k): it grows without
+    bound at the dynamic singularity and amplifies rounding in every implementation alike, so VS
+    is compared with its reference where it is below 1e5. ``reference``: a
+    :class:`codegen.reference.controller.ReferenceController`."""
+    model, k = reference.model, reference.model.k
+    M = reference._mass(q)
+    J_w, _, R_b, _, _ = reference._kinematics(q, np.zeros(model.nv))
+    J = np.vstack([R_b.T @ J_w[:3, k:], R_b.T @ J_w[3:, k:]])[list(model.task_rows)]
+    H = M[:k, k:]
+    P = np.eye(model.n) - np.linalg.pinv(J) @ J
+    return np.linalg.cond(H @ P @ H.T)
 
 
 class NumericReference:
