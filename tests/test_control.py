@@ -1,4 +1,9 @@
-"""Generated control laws against the numpy/Pinocchio reference, and their closed-loop identities."""
+"""Generated control laws against the numpy/Pinocchio reference, and their closed-loop identities.
+
+Run on every model of the suite and on the copies of planar3 with each other generation-time
+choice (``[control]``: ``zeta = "eq37"``, ``base_acceleration = "neglect"`` and ``"delayed"``,
+``nullspace = "beta_n"``; and a non-zero gravity, which eq. 17's ``c_m`` must cancel).
+"""
 
 from __future__ import annotations
 
@@ -8,7 +13,12 @@ import pytest
 from codegen.contract import MODES, gain_slices, output_layout
 from codegen.reference.controller import ReferenceController
 
-from helpers import assert_rel, random_control_inputs
+from helpers import ALL_MODELS, OPTION_MODELS, assert_rel, model_named, nullspace_condition, random_control_inputs
+
+
+@pytest.fixture(scope="session", params=ALL_MODELS + OPTION_MODELS)
+def model(request):
+    return model_named(request.param, request)
 
 
 def _call(f, inputs):
@@ -21,17 +31,6 @@ def reference(model):
     return ReferenceController(model)
 
 
-def _nullspace_condition(reference, q):
-    """Condition number of ``H_bm P_Je H_bm^T``, what VS inverts (k x k)."""
-    k = reference.model.k
-    M = reference._mass(q)
-    J_w, _, R_b, _, _ = reference._kinematics(q, np.zeros(reference.model.nv))
-    J = np.vstack([R_b.T @ J_w[:3, k:], R_b.T @ J_w[3:, k:]])[list(reference.model.task_rows)]
-    H = M[:k, k:]
-    P = np.eye(reference.model.n) - np.linalg.pinv(J) @ J
-    return np.linalg.cond(H @ P @ H.T)
-
-
 @pytest.mark.parametrize("mode", MODES)
 def test_generated_law_matches_the_reference(model, compiled, reference, mode):
     # VS inverts H_bm P H_bm^T, whose condition number grows without bound at the dynamic
@@ -41,7 +40,7 @@ def test_generated_law_matches_the_reference(model, compiled, reference, mode):
     for inputs in random_control_inputs(model, 200):
         if compared == 100:
             break
-        if mode == "vs" and _nullspace_condition(reference, inputs["q_all"]) > 1e5:
+        if mode == "vs" and nullspace_condition(reference, inputs["q_all"]) > 1e5:
             continue
         compared += 1
         got = _call(compiled[f"ctrl_{mode}"], inputs)
@@ -53,47 +52,61 @@ def test_generated_law_matches_the_reference(model, compiled, reference, mode):
 
 
 @pytest.mark.parametrize("mode", MODES)
-def test_perfect_model_gives_the_commanded_acceleration(model, symbolic, mode):
-    # eq. 17 substituted in eq. 1: qddot = qddot_r, and the base acceleration is the one used.
-    if model.control.base_acceleration != "model":
-        pytest.skip("only the model-consistent base acceleration closes the loop exactly")
+def test_perfect_model_gives_the_commanded_acceleration(model, symbolic, reference, mode):
+    # eq. 17 substituted in eq. 1: H_m (qddot - qddot_r) = H_bm^T (Vdot_b,law - Vdot_b), whatever
+    # base acceleration the law used; with the model-consistent one (the base row of eq. 1) both
+    # vanish: qddot = qddot_r and the base acceleration is the one used. Gravity is in c_m and c_b.
     k = model.k
     for inputs in random_control_inputs(model, 32):
+        q = inputs["q_all"]
         out = _call(symbolic[f"ctrl_{mode}"], inputs)
-        vdot = np.array(symbolic["fd"](inputs["q_all"], inputs["v_all"], out["tau"])).ravel()
-        assert_rel(vdot[k:], out["qddot_r"], 1e-9, "qddot vs qddot_r")
-        assert_rel(vdot[:k], out["vdot_b"], 1e-9, "vdot_b")
+        vdot = np.array(symbolic["fd"](q, inputs["v_all"], out["tau"])).ravel()
+        H_m, H_bm = reference._mass(q)[k:, k:], reference._mass(q)[:k, k:]
+        residual = H_m @ (vdot[k:] - out["qddot_r"]) + H_bm.T @ (vdot[:k] - out["vdot_b"])
+        scale = np.linalg.norm(H_m @ vdot[k:]) + np.linalg.norm(H_bm.T @ vdot[:k]) + np.linalg.norm(out["tau"])
+        assert np.linalg.norm(residual) <= 1e-9 * scale, f"eq. 17 in eq. 1: residual {residual}"
+        if model.control.base_acceleration == "model":
+            assert_rel(vdot[k:], out["qddot_r"], 1e-9, "qddot vs qddot_r")
+            assert_rel(vdot[:k], out["vdot_b"], 1e-9, "vdot_b")
+        elif model.control.base_acceleration == "delayed":
+            assert_rel(out["vdot_b"], inputs["vdot_b_meas"], 0.0, "vdot_b is the measured one")
+        else:
+            assert_rel(out["vdot_b"], np.zeros(k), 0.0, "vdot_b neglected")
 
 
-def _tip_acceleration(model, symbolic, reference, q, v, vdot):
-    """Task-row tip acceleration in the je_frame, from the plant's accelerations."""
-    J_w, drift, R_b, _, _ = reference._kinematics(q, v)
-    a = J_w @ vdot + drift
-    return np.concatenate([R_b.T @ a[:3], R_b.T @ a[3:]])[list(model.task_rows)]
+def _in_base_frame(model, R_b, twist):
+    """The task rows of a world-frame twist (or its rate) in the je_frame's axes."""
+    return np.concatenate([R_b.T @ twist[:3], R_b.T @ twist[3:]])[list(model.task_rows)]
 
 
 @pytest.mark.parametrize("mode", ["vs", "vs_off"])
 def test_tip_acceleration_equals_the_resolved_acceleration(model, symbolic, reference, mode):
-    # Outside the neighbourhood the tip obeys eq. 18: its acceleration is Vdot_r exactly.
-    if model.control.base_acceleration != "model":
-        pytest.skip("only the model-consistent base acceleration closes the loop exactly")
+    # Outside the neighbourhood the tip obeys eq. 18: its acceleration is Vdot_r, up to what the
+    # law's base acceleration leaves out (J_e (qddot - qddot_r) + J_eb (Vdot_b - Vdot_b,law), and
+    # with "neglect" the drift of the base's rate too): exactly Vdot_r with the model-consistent one.
+    k = model.k
     for inputs in random_control_inputs(model, 32):
         q, v = inputs["q_all"], inputs["v_all"]
         out = _call(symbolic[f"ctrl_{mode}"], inputs)
         vdot = np.array(symbolic["fd"](q, v, out["tau"])).ravel()
-        _, _, R_b, p, R = reference._kinematics(q, v)
-        Vdot_r = reference._resolved_acceleration(inputs["ref"], inputs["gains"], p, R,
-                                                  reference._kinematics(q, v)[0] @ v)
-        Vdot_r = np.concatenate([R_b.T @ Vdot_r[:3], R_b.T @ Vdot_r[3:]])[list(model.task_rows)]
-        assert_rel(_tip_acceleration(model, symbolic, reference, q, v, vdot), Vdot_r, 1e-9, "tip accel")
+        J_w, drift, R_b, p, R = reference._kinematics(q, v)
+        Vdot_r = _in_base_frame(model, R_b, reference._resolved_acceleration(inputs["ref"], inputs["gains"],
+                                                                             p, R, J_w @ v))
+        left_out = _in_base_frame(model, R_b, J_w[:, k:] @ (vdot[k:] - out["qddot_r"]) +
+                                  J_w[:, :k] @ (vdot[:k] - out["vdot_b"]))
+        if model.control.base_acceleration == "neglect":
+            left_out = left_out + _in_base_frame(model, R_b, drift - reference._drift_still_base(q, v))
+        if model.control.base_acceleration == "model":
+            assert_rel(left_out, np.zeros_like(left_out), 1e-9 * np.linalg.norm(Vdot_r), "nothing left out")
+        tip = _in_base_frame(model, R_b, J_w @ vdot + drift)
+        assert_rel(tip, Vdot_r + left_out, 1e-9, "tip accel")
 
 
 def test_vs_null_space_term_delivers_the_load_force_command(model, symbolic):
     # eqs. 19, 21 with the self-motion damping: H_bm P_Je qddot_r = F_r - Hdot_bm qdot with
     # F_r = K_vs v_b - K_L (L_bm - H_bm J_e^+ J_e qdot), so that (eq. 22)
-    # H_bm qddot + Hdot_bm qdot = H_bm J_e^+ (...) + F_r.
-    if model.control.zeta == "eq37":
-        pytest.skip("eq. 37 adds H_bm J^+ Jdot qdot to the commanded load force")
+    # H_bm qddot + Hdot_bm qdot = H_bm J_e^+ (...) + F_r; eq. 37 adds H_bm J_e^+ Jdot_e qdot to
+    # F_r. The same with the planar form beta n, beta = 1 / det A (eq. 26: H_bm n = det A).
     k, g = model.k, gain_slices(model)
     for inputs in random_control_inputs(model, 32):
         q, v = inputs["q_all"], inputs["v_all"]
@@ -104,6 +117,8 @@ def test_vs_null_space_term_delivers_the_load_force_command(model, symbolic):
         H = np.array(symbolic["Hbm"](q))
         L_bm = np.array(symbolic["Lbm"](q, v)).ravel()
         F_r = inputs["gains"][g["kvs"]] * v[:k] - inputs["gains"][g["kl"]] * (L_bm - H @ J_pinv @ J @ v[k:])
+        if model.control.zeta == "eq37":
+            F_r = F_r + H @ J_pinv @ np.array(symbolic["Jedot_qdot"](q, v)).ravel()
         expected = F_r - np.array(symbolic["Hbmdot_qdot"](q, v)).ravel()
         assert_rel(H @ P @ out["qddot_r"], expected, 1e-8, "H_bm P qddot_r")
 

@@ -70,6 +70,38 @@ def test_bad_model_file_raises_a_typed_error_naming_the_problem(planar3_copy, ol
         load_model(planar3_copy)
 
 
+CONTROL = 'mc_momentum = "coupling"'
+#: [control] options no shipped model uses, refused with the reason (one or more edits each).
+BAD_CONTROL = [
+    ([(CONTROL, CONTROL + '\nzeta = "eq99"')], r"\[control\]\.zeta must be one of \['eq21', 'eq37'\]"),
+    ([(CONTROL, CONTROL + '\nbase_acceleration = "measured"')],
+     r"\[control\]\.base_acceleration must be one of \['model', 'delayed', 'neglect'\]"),
+    ([(CONTROL, CONTROL + '\nnullspace = "svd"')], r"\[control\]\.nullspace must be one of \['pinv', 'beta_n'\]"),
+    ([(CONTROL, CONTROL + "\nzeta = 37")], r"\[control\]\.zeta must be one of"),
+    # eq. 26 needs one redundant degree of freedom and one flexible coordinate
+    ([('task = ["x", "y"]', 'task = ["y"]'), (CONTROL, CONTROL + '\nnullspace = "beta_n"')],
+     r"nullspace = 'beta_n' needs n - m = 1 and k = 1"),
+    ([(CONTROL, CONTROL + '\nsmoothing = "yes"')], r"unknown key 'smoothing' in \[control\]"),
+]
+
+
+@pytest.mark.parametrize("edits,message", BAD_CONTROL)
+def test_bad_control_option_is_refused_naming_it(planar3_copy, edits, message):
+    for old, new in edits:
+        _edit(planar3_copy / "model.toml", old, new)
+    with pytest.raises(ModelFileError, match=message):
+        load_model(planar3_copy)
+
+
+def test_beta_n_is_refused_with_two_flexible_coordinates(tmp_path):
+    import fixture_models
+
+    model_file = fixture_models.write_fixture(tmp_path)
+    _edit(model_file, 'mc_momentum = "coupling"', 'mc_momentum = "coupling"\nnullspace = "beta_n"')
+    with pytest.raises(ModelFileError, match=r"needs n - m = 1 and k = 1"):
+        load_model(model_file)
+
+
 BAD_URDFS = [
     ('<mass value="1.0"/>', '<mass value="0.0"/>', ParameterError, "positive mass"),
     ('<mass value="1.0"/>', '<mass value="-2.0"/>', ParameterError, "positive mass"),
