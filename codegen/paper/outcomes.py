@@ -9,8 +9,8 @@ The measures (also in docs/outcomes.md):
 * smoothness: the peak step-to-step change of the joint rates, divided by the step (the largest
   joint acceleration actually applied, rad/s^2) and of the torques (N m per step); a run is
   smoother when both are smaller;
-* momentum hold: the largest ``|p(t) - p_held|`` over the MC window divided by ``|p_held|``,
-  with ``p_held`` the momentum logged at the entry step (the sample held, eq. 24);
+* momentum hold: the largest ``|p(t) - p_held|`` over the MC windows divided by ``|p_held|``,
+  with ``p_held`` the momentum logged at the window's entry step (the sample held, eq. 24);
 * momentum decay: ``|p|`` at the end of the run over its peak along the run.
 
 Each outcome is measured on the scenario that reproduces it and, where the paper's run has more
@@ -63,20 +63,23 @@ def smoothness(run, model):
 
 
 def det_sign_changes(run):
-    """Number of sign changes of the logged det A."""
+    """Number of sign changes of the logged det A (through an exact zero too; touching zero is
+    not a change)."""
     d = run["detA"][np.isfinite(run["detA"])]
+    d = d[d != 0.0]
     return int(np.count_nonzero(np.sign(d[:-1]) * np.sign(d[1:]) < 0))
 
 
 def momentum_hold(run):
-    """Largest relative drift of the held momentum over the MC steps of a run."""
-    mode = run["mode"]
-    inside = np.flatnonzero(mode == MODES.index("mc"))
-    if len(inside) == 0 or inside[0] == 0:
+    """Largest relative drift of the held momentum over the MC steps of a run: each MC window
+    against the momentum logged at its own entry step (the runtime samples anew at every entry)."""
+    mc = run["mode"] == MODES.index("mc")
+    starts = np.flatnonzero(mc & ~np.concatenate([[False], mc[:-1]]))
+    if len(starts) == 0 or starts[0] == 0:
         return float("inf")  # no MC, or MC from the first row: no sample was held before it
     p = run.stack("momentum")
-    held = p[inside[0] - 1]
-    return float(np.linalg.norm(p[inside] - held, axis=1).max() / np.linalg.norm(held))
+    held = p[starts - 1][np.searchsorted(starts, np.flatnonzero(mc), side="right") - 1]
+    return float((np.linalg.norm(p[mc] - held, axis=1) / np.linalg.norm(held, axis=1)).max())
 
 
 def momentum_decay(run):
