@@ -17,6 +17,7 @@ import pinocchio as pin
 import pytest
 import scipy.linalg as sla
 import scipy.signal
+import scipy.optimize
 from scipy.optimize import linear_sum_assignment
 
 from codegen.analysis import lmi
@@ -361,6 +362,70 @@ def test_dwell_time_bound_holds_for_the_classic_pair():
 def test_dwell_time_is_not_offered_for_an_unstable_mode():
     out = lmi.dwell_time([CLASSIC[0], np.array([[0.1, 1.0], [-1.0, 0.1]])])
     assert out["tau_d"] is None
+
+
+def test_certificate_check_on_known_candidates():
+    # -(A^T P + P A) for A = -diag(1, 3), P = diag(2, 1) is diag(4, 6): margin 4, and dV/dt <= -2 V
+    # (the generalised eigenvalues 4/2 and 6/1); for an unstable mode the margin is negative; a
+    # candidate that is not positive definite has no decay rate
+    A = -np.diag([1.0, 3.0])
+    lam_min, margins, rates = lmi.check_certificate([A], np.diag([2.0, 1.0]))
+    assert (lam_min, margins[0], rates[0]) == pytest.approx((1.0, 4.0, 2.0), rel=1e-12)
+    _, margins, rates = lmi.check_certificate([np.diag([0.5, -1.0])], np.eye(2))
+    assert margins[0] == pytest.approx(-1.0, rel=1e-12) and rates[0] == pytest.approx(-1.0, rel=1e-12)
+    lam_min, _, rates = lmi.check_certificate([A], np.diag([1.0, -1.0]))
+    assert lam_min == -1.0 and np.isnan(rates[0])
+
+
+class _Solved:
+    """What Clarabel returns, reduced to what common_lyapunov reads: a status, no solution."""
+    status = "SolverStatus.Solved"
+    x = ()
+
+
+@pytest.mark.parametrize("candidate", [np.eye(2), np.diag([1.0, -1.0]), np.diag([1.0, 1e-9])])
+def test_feasibility_is_the_checked_certificate_not_the_solver_status(monkeypatch, candidate):
+    # the classic pair has no common function (P = I fails: A_i + A_i^T has the eigenvalue 8.8);
+    # a solver that says Solved with any candidate must still give infeasible
+    assert np.linalg.eigvalsh(CLASSIC[0] + CLASSIC[0].T)[-1] == pytest.approx(8.8)
+    monkeypatch.setattr(lmi._SDP, "solve", lambda self, objective, settings=None: _Solved())
+    monkeypatch.setattr(lmi._SDP, "value", lambda self, solution, var: candidate if self.sizes[var] else 1.0)
+    result = lmi.common_lyapunov(CLASSIC)
+    assert result.status == "Solved" and not result.feasible
+    assert min(result.margins) < 0 or np.linalg.eigvalsh(result.P)[0] <= 0
+
+
+def test_best_common_rate_of_a_pair_sharing_a_lyapunov_function():
+    # A_i = T^-1 (-a_i I + K_i) T (K_i skew) share V = |T x|^2 with dV/dt = -2 a_i V: the best
+    # common rate is min a_i, which is also each mode's bound (abscissa -a_i)
+    rng = np.random.default_rng(3)
+    T = rng.normal(size=(4, 4)) + 3 * np.eye(4)
+    As = []
+    for a in (0.7, 1.9):
+        K = rng.normal(size=(4, 4))
+        As.append(np.linalg.solve(T, (-a * np.eye(4) + K - K.T) @ T))
+    rate = lmi.common_decay_rate(As)
+    assert rate["upper"] == pytest.approx(0.7, rel=1e-9)
+    # bisected from the P = I rate (balanced coordinates) to 1e-3 of the bracket
+    D = lmi.balance(As)
+    lower = -max(np.linalg.eigvalsh(0.5 * (M + M.T))[-1] for M in (np.linalg.solve(D, A @ D) for A in As))
+    assert 0.7 - 1e-3 * (0.7 - lower) <= rate["alpha"] <= 0.7 + 1e-9
+    assert lmi.common_lyapunov(As).feasible
+
+
+def test_dwell_time_of_a_diagonal_pair_against_its_closed_form():
+    # A_1 = diag(-1, -4), A_2 = diag(-4, -1): P_i(l) = diag(1 / (2 a_ij - l)) solve the shifted
+    # Lyapunov equations, mu(l) = (8 - l) / (2 - l), and the bound is min over 0 < l < 2 of
+    # ln(mu(l)) / l; the reported one is on a grid of l, so it is at least the minimum and close
+    As = [np.diag([-1.0, -4.0]), np.diag([-4.0, -1.0])]
+    out = lmi.dwell_time(As)
+    lam = out["lambda0"]
+    assert out["mu"] == pytest.approx((8 - lam) / (2 - lam), rel=1e-12)
+    assert out["tau_d"] == pytest.approx(np.log(out["mu"]) / lam, rel=1e-12)
+    np.testing.assert_allclose(out["P"][0], np.diag([1 / (2 - lam), 1 / (8 - lam)]), rtol=1e-12)
+    best = scipy.optimize.minimize_scalar(lambda x: np.log((8 - x) / (2 - x)) / x, bounds=(1e-9, 2 - 1e-9),
+                                          method="bounded", options={"xatol": 1e-12})
+    assert best.fun <= out["tau_d"] <= best.fun * (1 + 1e-3)
 
 
 # -- the analysis along a run ---------------------------------------------------------------------
