@@ -115,11 +115,6 @@ static void test_small_work(void)
 
 #else /* the full set */
 
-static int torque_equal(const double a[FBM_NA], const double b[FBM_NA])
-{
-    return memcmp(a, b, sizeof(double) * FBM_NA) == 0;
-}
-
 /* The controller at rest, one good step done at t = 0; tau is that step's torque. */
 static int begin(const ctl_params_t *p, double tau[FBM_NA])
 {
@@ -220,15 +215,18 @@ static void test_null_pointers(void)
 enum { IN_T = 0, IN_Q = 1, IN_V = 2, IN_VDOT_B = 3 };
 static const char *const IN_NAME[4] = {"t", "q", "v", "vdot_b_meas"};
 
-/* One step with element `index` of input `which` set to x; then a good step. */
+/* One step with element `index` of input `which` set to x; then a good step. An accepted value
+ * must give the law's own torque there (or, where the law has no finite output, CTL_ERR_OUTPUT
+ * and the last good torque); the good step after it, the law's own torque. */
 static void inject(int which, int index, double x, int expect_fault)
 {
+    static const double no_momentum[FBM_NMOM] = {0.0};
     ctl_params_t p;
     ctl_telemetry_t tel;
-    double tau[FBM_NA], good[FBM_NA], q[FBM_NV], v[FBM_NV], vdot_b[FBM_NB] = {0.0};
+    double tau[FBM_NA], good[FBM_NA], want[FBM_NA], q[FBM_NV], v[FBM_NV], vdot_b[FBM_NB] = {0.0};
     double t = 1e-3;
     char what[200];
-    ctl_status_t st;
+    ctl_status_t st, expected;
     good_params(&p);
     set_rest(q, v);
     if (!begin(&p, good)) {
@@ -250,16 +248,18 @@ static void inject(int which, int index, double x, int expect_fault)
                   torque_equal(tau, good),
               what);
     } else {
-        (void)snprintf(what, sizeof what, "%s[%d] = %g: accepted (no range for it), torque finite and limited (%s)",
+        expected = expected_torque(&p, CTL_MODE_VS, t, Q_REST, q, v, vdot_b, no_momentum, 0.0, want);
+        (void)snprintf(what, sizeof what, "%s[%d] = %g: accepted (no range for it): %s, the law's own torque there",
                        IN_NAME[which], index, x, ctl_status_name(st));
-        check((computed(st) || st == CTL_ERR_OUTPUT) && torque_safe(tau), what);
+        check(st == expected && torque_equal(tau, expected == CTL_ERR_OUTPUT ? good : want), what);
     }
     set_rest(q, v);
     vdot_b[index < FBM_NB ? index : 0] = 0.0;
     st = ctl_step(2e-3, q, v, vdot_b, tau, &tel);
-    (void)snprintf(what, sizeof what, "%s[%d] = %g: recovers on the next good step (%s)", IN_NAME[which],
-                   index, x, ctl_status_name(st));
-    check(computed(st) && torque_safe(tau) &&
+    expected = expected_torque(&p, CTL_MODE_VS, 2e-3, Q_REST, q, v, vdot_b, no_momentum, 0.0, want);
+    (void)snprintf(what, sizeof what, "%s[%d] = %g: recovers on the next good step (%s), the law's own torque",
+                   IN_NAME[which], index, x, ctl_status_name(st));
+    check(computed(st) && st == expected && torque_equal(tau, want) &&
               (tel.health.flags & (CTL_HEALTH_INPUT_FAULT | CTL_HEALTH_OUTPUT_FAULT | CTL_HEALTH_HOLDING)) == 0u,
           what);
     end();
@@ -387,14 +387,16 @@ static int dynamic_singularity(double q[FBM_NV], double *det_found, double *det_
 }
 
 /* The controller at configuration qs (base velocity vb), in `mode` from the second step on;
- * then back at rest. Accepted: CTL_ERR_OUTPUT (safe torque) or a computed, limited torque. */
-static void step_at(const double qs[FBM_NV], double vb, int mode, const char *where)
+ * then back at rest. A computed torque must be the law's own there (expected_torque), with its
+ * status; where the law's output is not finite, CTL_ERR_OUTPUT and the last good torque held,
+ * which is accepted only when `may_fail` (a law that does not exist at that point). */
+static void step_at(const double qs[FBM_NV], double vb, int mode, int may_fail, const char *where)
 {
     ctl_params_t p;
     ctl_telemetry_t tel;
-    double tau[FBM_NA], good[FBM_NA], q[FBM_NV], v[FBM_NV];
-    char what[200];
-    ctl_status_t st;
+    double tau[FBM_NA], good[FBM_NA], want[FBM_NA], q[FBM_NV], v[FBM_NV];
+    char what[240];
+    ctl_status_t st, expected;
     int i;
     static const char *const MODE[3] = {"VS", "VS off", "MC"};
     good_params(&p);
@@ -412,19 +414,24 @@ static void step_at(const double qs[FBM_NV], double vb, int mode, const char *wh
         v[i] = vb;
     }
     st = ctl_step(p.dt, q, v, NULL, tau, &tel);
-    (void)snprintf(what, sizeof what,
-                   "%s, %s, base rate %g: %s, torque finite and within the limits (det A = %.3g)", where,
-                   MODE[mode], vb, ctl_status_name(st), tel.det_a);
-    check(tel.mode == mode && (st == CTL_ERR_OUTPUT || computed(st)) && torque_safe(tau), what);
-    if (st == CTL_ERR_OUTPUT) {
-        check(torque_equal(tau, good) && (tel.health.flags & CTL_HEALTH_OUTPUT_FAULT) != 0u,
-              "  the output fault holds the last good torque");
+    expected = expected_torque(&p, mode, p.dt, Q_REST, q, v, NULL, tel.mom_hold, tel.kl, want);
+    if (expected == CTL_ERR_OUTPUT) {
+        (void)snprintf(what, sizeof what, "%s, %s, base rate %g: the law has no finite output there: %s, "
+                       "the last good torque held (det A = %.3g)", where, MODE[mode], vb, ctl_status_name(st), tel.det_a);
+        check(may_fail && tel.mode == mode && st == CTL_ERR_OUTPUT && torque_equal(tau, good) &&
+                  (tel.health.flags & CTL_HEALTH_OUTPUT_FAULT) != 0u,
+              what);
+    } else {
+        (void)snprintf(what, sizeof what, "%s, %s, base rate %g: %s, the law's own torque (det A = %.3g)", where,
+                       MODE[mode], vb, ctl_status_name(st), tel.det_a);
+        check(tel.mode == mode && st == expected && torque_equal(tau, want), what);
     }
     set_rest(q, v);
     st = ctl_step(2.0 * p.dt, q, v, NULL, tau, &tel);
-    (void)snprintf(what, sizeof what, "%s, %s: back at rest, computed again (%s)", where, MODE[mode],
+    expected = expected_torque(&p, mode, 2.0 * p.dt, Q_REST, q, v, NULL, tel.mom_hold, tel.kl, want);
+    (void)snprintf(what, sizeof what, "%s, %s: back at rest, the law's own torque again (%s)", where, MODE[mode],
                    ctl_status_name(st));
-    check(computed(st) && torque_safe(tau), what);
+    check(computed(st) && st == expected && torque_equal(tau, want), what);
     end();
 }
 
@@ -440,9 +447,11 @@ static void test_dynamic_singularity(void)
     if (!found) {
         return;
     }
+    /* det A = 0 with J_e of full rank: only VS, which inverts H_bm P_Je, may have no output; VS
+     * off (J_e^+ alone) and MC (the stacked [J_e; H_mom], which keeps its rank there) exist */
     for (mode = CTL_MODE_VS; mode <= CTL_MODE_MC; ++mode) {
-        step_at(q, 0.0, mode, "at the dynamic singularity");
-        step_at(q, 0.01, mode, "at the dynamic singularity");
+        step_at(q, 0.0, mode, mode == CTL_MODE_VS, "at the dynamic singularity");
+        step_at(q, 0.01, mode, mode == CTL_MODE_VS, "at the dynamic singularity");
     }
 }
 
@@ -508,9 +517,9 @@ static void test_kinematic_singularity(void)
     (void)snprintf(what, sizeof what, "J_e loses rank at the configuration (det(J J^T)/prod diag = %.3g, %.3g at rest)",
                    at_kin, at_rest);
     check(at_kin <= 1e-12 && at_rest >= 1e-6, what);
-    for (mode = CTL_MODE_VS; mode <= CTL_MODE_MC; ++mode) {
-        step_at(Q_KIN, 0.0, mode, "at the kinematic singularity");
-        step_at(Q_KIN, 0.01, mode, "at the kinematic singularity");
+    for (mode = CTL_MODE_VS; mode <= CTL_MODE_MC; ++mode) { /* J_e loses rank: any law may fail */
+        step_at(Q_KIN, 0.0, mode, 1, "at the kinematic singularity");
+        step_at(Q_KIN, 0.01, mode, 1, "at the kinematic singularity");
     }
 }
 
@@ -519,9 +528,10 @@ static void test_kinematic_singularity(void)
 
 static void test_saturation(void)
 {
+    static const double no_momentum[FBM_NMOM] = {0.0};
     ctl_params_t p;
     ctl_telemetry_t tel;
-    double tau[FBM_NA], q[FBM_NV], v[FBM_NV];
+    double tau[FBM_NA], want[FBM_NA], q[FBM_NV], v[FBM_NV];
     ctl_status_t st;
     int i, at_limit = 0;
     good_params(&p);
@@ -538,13 +548,15 @@ static void test_saturation(void)
     for (i = 0; i < FBM_NA; ++i) {
         at_limit |= same(fabs(tau[i]), LIMIT[i]);
     }
-    check(st == CTL_SATURATED && torque_safe(tau) && at_limit && (tel.health.flags & CTL_HEALTH_SATURATED) != 0u &&
-              tel.health.saturations == 1ul,
-          "a command beyond the limits: CTL_SATURATED, flag and counter, |tau| <= limit, one at the limit");
+    check(st == CTL_SATURATED && expected_torque(&p, CTL_MODE_VS, 0.0, Q_REST, q, v, NULL, no_momentum, 0.0, want) ==
+              CTL_SATURATED && torque_equal(tau, want) && at_limit &&
+              (tel.health.flags & CTL_HEALTH_SATURATED) != 0u && tel.health.saturations == 1ul,
+          "a command beyond the limits: CTL_SATURATED, flag and counter, the law's torque clamped, one at the limit");
     set_rest(q, v);
     st = ctl_step(p.dt, q, v, NULL, tau, &tel);
-    check(st == CTL_OK && torque_safe(tau) && (tel.health.flags & CTL_HEALTH_SATURATED) == 0u,
-          "back on the reference: CTL_OK, the saturation flag cleared");
+    check(st == CTL_OK && expected_torque(&p, CTL_MODE_VS, p.dt, Q_REST, q, v, NULL, no_momentum, 0.0, want) == CTL_OK &&
+              torque_equal(tau, want) && (tel.health.flags & CTL_HEALTH_SATURATED) == 0u,
+          "back on the reference: CTL_OK, the law's own torque, the saturation flag cleared");
     end();
     /* A finite gain so large that the law overflows. */
     good_params(&p);
@@ -555,8 +567,11 @@ static void test_saturation(void)
     set_rest(q, v);
     q[FBM_NV - 1] += 0.5;
     st = ctl_step(0.0, q, v, NULL, tau, &tel);
-    check((st == CTL_SATURATED || st == CTL_ERR_OUTPUT) && torque_safe(tau),
-          "kp = 1e308 far from the reference: saturated or an output fault, torque finite and limited");
+    check(st == expected_torque(&p, CTL_MODE_VS, 0.0, Q_REST, q, v, NULL, no_momentum, 0.0, want) &&
+              (st == CTL_SATURATED || st == CTL_ERR_OUTPUT) && torque_safe(tau) &&
+              (st == CTL_ERR_OUTPUT ? torque_zero(tau) : torque_equal(tau, want)),
+          "kp = 1e308 far from the reference: the law's clamped torque, or an output fault and zero torque "
+          "(no good one to hold yet)");
     end();
 }
 
