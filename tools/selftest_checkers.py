@@ -7,7 +7,9 @@ Compiles, with GCC's -fstack-usage -fcallgraph-info=su at -O0, one file per rule
 tools/stack_depth.py to refuse a recursion (direct and mutual), a VLA (dynamic frame), a call
 through a function pointer outside genfn_call, a library call outside libm and a depth above
 the budget, and tools/check_symbols.py to refuse malloc, free, setjmp and printf below the
-controller; a clean file must pass both. Prints one line per case and "N passed, M failed".
+controller; a clean file must pass both. A refusal counts only when the checker reports it
+itself (exit status 1, its own FAIL line) for the expected reason: a crash is not a refusal.
+Prints one line per case and "N passed, M failed".
 """
 
 from __future__ import annotations
@@ -20,25 +22,43 @@ from pathlib import Path
 TOOLS = Path(__file__).resolve().parent
 
 CASES = {
-    # name: (source, stack_depth must fail, check_symbols must fail, extra stack_depth args)
+    # name: (source, what stack_depth must refuse it for, what check_symbols must refuse it for
+    # (None: must pass), extra stack_depth args)
     "clean": ("double f(double x) { return x * 2.0; }\nint ctl_step(void) { return (int)f(1.0); }\n",
-              False, False, []),
+              None, None, []),
     "direct recursion": ("int ctl_step(int n) { return n > 0 ? 1 + ctl_step(n - 1) * 3 : 0; }\n",
-                         True, False, []),
+                         "recursion: ctl_step -> ctl_step", None, []),
     "mutual recursion": ("int b(int n);\nint a(int n) { return n > 0 ? b(n - 1) * 3 : 0; }\n"
                          "int b(int n) { return a(n) + 1; }\nint ctl_step(int n) { return a(n); }\n",
-                         True, False, []),
+                         "recursion: a -> b -> a", None, []),
     "variable-length array": ("int ctl_step(int n) { volatile char buf[n]; buf[0] = 1; return buf[0]; }\n",
-                              True, False, []),
-    "function pointer": ("int (*hook)(int);\nint ctl_step(int n) { return hook(n); }\n", True, False, []),
-    "non-libm call": ("#include <stdio.h>\nint ctl_step(void) { return puts(\"x\"); }\n", True, True, []),
+                              "frames that are not static", None, []),
+    "function pointer": ("int (*hook)(int);\nint ctl_step(int n) { return hook(n); }\n",
+                         "indirect call in ctl_step", None, []),
+    "non-libm call": ("#include <stdio.h>\nint ctl_step(void) { return puts(\"x\"); }\n",
+                      "reaches the external function puts", "references puts", []),
     "stack above budget": ("int g(volatile char *p);\nint ctl_step(void) { volatile char b[4096]; "
-                           "b[0] = 1; return b[0]; }\n", True, False, ["--budget", "1024"]),
+                           "b[0] = 1; return b[0]; }\n", "exceeds the budget of 1024 bytes", None,
+                           ["--budget", "1024"]),
     "malloc": ("#include <stdlib.h>\nint ctl_step(void) { char *p = malloc(4); int r = p != 0; "
-               "free(p); return r; }\n", True, True, []),
+               "free(p); return r; }\n", "reaches the external function malloc", "references malloc", []),
     "setjmp": ("#include <setjmp.h>\nstatic jmp_buf env;\nint ctl_step(void) { return setjmp(env); }\n",
-               True, True, []),
+               "setjmp, which is not one of the allowed", "setjmp", []),
 }
+
+
+def verdict(result, tool, reason):
+    """What a checker did with a case: passed (exit 0, nothing on stderr), refused it for
+    ``reason`` (exit 1 and its own "<tool>: ...FAIL" line naming the reason), or something else
+    (a crash, another reason): only the expected one of the first two counts."""
+    refused = (result.returncode == 1 and f"{tool}: " in result.stderr and "FAIL" in result.stderr
+               and "Traceback" not in result.stderr)
+    if reason is None:
+        return result.returncode == 0 and "Traceback" not in result.stderr, "passes"
+    if refused and reason in result.stderr:
+        return True, f"refuses ({reason})"
+    last = (result.stderr.strip().splitlines() or [f"exit status {result.returncode}"])[-1]
+    return False, f"does not refuse it for {reason!r} (exit {result.returncode}: {last[:90]})"
 
 
 def main(argv: list[str]) -> int:
@@ -48,7 +68,7 @@ def main(argv: list[str]) -> int:
     cc, work = argv[1], Path(argv[2])
     shutil.rmtree(work, ignore_errors=True)
     passed = failed = 0
-    for i, (name, (src, stack_fails, sym_fails, extra)) in enumerate(CASES.items()):
+    for i, (name, (src, stack_reason, symbols_reason, extra)) in enumerate(CASES.items()):
         d = work / f"case{i}"
         d.mkdir(parents=True)
         (d / "t.c").write_text(src)
@@ -59,10 +79,10 @@ def main(argv: list[str]) -> int:
                             capture_output=True, text=True)
         cs = subprocess.run([sys.executable, str(TOOLS / "check_symbols.py"), "--label", name,
                              "--core", str(d / "t.o")], capture_output=True, text=True)
-        ok = (sd.returncode != 0) == stack_fails and (cs.returncode != 0) == sym_fails
-        why = (sd.stderr.strip().splitlines() or ["stack_depth passes"])[-1]
-        print(f"{'ok  ' if ok else 'FAIL'}: {name}: stack_depth {'refuses' if sd.returncode else 'passes'}"
-              f" ({why[:90]}), check_symbols {'refuses' if cs.returncode else 'passes'}")
+        (sd_ok, sd_text), (cs_ok, cs_text) = verdict(sd, "stack_depth", stack_reason), verdict(
+            cs, "check_symbols", symbols_reason)
+        ok = sd_ok and cs_ok
+        print(f"{'ok  ' if ok else 'FAIL'}: {name}: stack_depth {sd_text}, check_symbols {cs_text}")
         passed += ok
         failed += not ok
     print(f"{passed} passed, {failed} failed")
