@@ -30,6 +30,21 @@ def scenario_out(tmp_path_factory):
 
 
 @pytest.fixture(scope="session")
+def logs(scenario_out):
+    """``logs(ref)``: the log of shipped scenario ``ref`` (a :class:`codegen.logs.Run`), read once
+    per session."""
+    from codegen.logs import load_run
+
+    cache = {}
+
+    def get(ref):
+        if ref not in cache:
+            cache[ref] = load_run(ref, scenario_out)
+        return cache[ref]
+    return get
+
+
+@pytest.fixture(scope="session")
 def build_outside(tmp_path_factory):
     """``build(name)``: model ``name`` of ``fixture_models.OUTSIDE`` written, generated and compiled
     in a temporary folder, once per session; returns (model file, generated folder, library)."""

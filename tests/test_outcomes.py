@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 from codegen.paper import figures, outcomes
-from codegen.logs import load_run
 from codegen.paper.report import COMPARISONS, SCENARIOS, write_report
 
 OUTCOME_KEYS = ["slow_deflection", "slow_crossing", "fast_deflection", "fast_tracking", "fast_smoothness",
@@ -18,8 +17,8 @@ OUTCOME_KEYS = ["slow_deflection", "slow_crossing", "fast_deflection", "fast_tra
 
 
 @pytest.fixture(scope="module")
-def runs(scenario_out):
-    return {ref: load_run(ref, scenario_out) for ref in SCENARIOS}
+def runs(logs):
+    return {ref: logs(ref) for ref in SCENARIOS}
 
 
 @pytest.fixture(scope="module")

@@ -30,7 +30,6 @@ import pytest
 
 from codegen.contract import MODES, STATUSES, gain_slices, output_layout
 from codegen.emit.compiled import load_compiled
-from codegen.logs import load_run
 from codegen.paths import BUILD_DIR
 from codegen.reference.controller import ReferenceController
 from codegen.reference.loop import ReferenceLoop, rk4_step
@@ -47,9 +46,9 @@ STATUS = {name: value for name, value, _ in STATUSES}
 class Replay:
     """One scenario's log with what replaying it needs."""
 
-    def __init__(self, ref, out_dir):
-        self.run = load_run(ref, out_dir)
-        self.scenario = load_scenario(ref)
+    def __init__(self, run):
+        self.run = run
+        self.scenario = load_scenario(run.ref)
         self.model = self.scenario.model
         library = BUILD_DIR / self.model.name / f"lib{self.model.name}.so"
         require_built(library, "make runtime")
@@ -96,12 +95,12 @@ def mapped(f, columns):
 
 
 @pytest.fixture(scope="module")
-def replays(scenario_out):
+def replays(logs):
     cache = {}
 
     def get(ref):
         if ref not in cache:
-            cache[ref] = Replay(ref, scenario_out)
+            cache[ref] = Replay(logs(ref))
         return cache[ref]
     return get
 

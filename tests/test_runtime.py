@@ -3,15 +3,15 @@
 from __future__ import annotations
 
 import dataclasses
-import json
 import subprocess
 
 import numpy as np
 import pytest
 
+from codegen.contract import STATUSES
 from codegen.paths import BUILD_DIR
 from codegen.reference.controller import ReferenceController
-from codegen.reference.loop import ReferenceLoop
+from codegen.reference.loop import ReferenceLoop, rk4_step
 from codegen.scenario import list_scenarios, load_scenario
 
 from helpers import SHIPPED_MODELS, require_built
@@ -29,85 +29,149 @@ def test_c_unit_tests_pass(model_name, program):
     assert result.returncode == 0 and last.endswith(" 0 failed"), result.stdout[-3000:] + result.stderr[-3000:]
 
 
-def _read_log(path):
-    return np.genfromtxt(path, delimiter=",", names=True)
-
-
-def _columns(log, prefix, n):
-    return np.column_stack([log[f"{prefix}_{i}"] for i in range(n)])
-
-
-@pytest.fixture(scope="module")
-def runs(scenario_out):
-    return {ref: json.loads((scenario_out / f"{ref}.json").read_text())
-            | {"log": str(scenario_out / f"{ref}.csv"), "metrics_file": str(scenario_out / f"{ref}.json")}
-            for ref in SCENARIOS}
-
-
 @pytest.mark.parametrize("ref", SCENARIOS)
-def test_sil_matches_the_python_reference_over_two_seconds(runs, ref):
+def test_sil_matches_the_python_reference_over_two_seconds(logs, ref):
     scenario = load_scenario(ref)
     expected = ReferenceLoop(scenario).run(2.0)
-    log = _read_log(runs[ref]["log"])
-    n, nv = len(expected["t"]), scenario.model.nv
-    assert len(log) >= n, f"{ref} stopped before 2 s"
-    np.testing.assert_array_equal(log["mode"][:n], expected["mode"])
+    run = logs(ref)
+    n = len(expected["t"])
+    assert len(run.t) >= n, f"{ref} stopped before 2 s"
+    np.testing.assert_array_equal(run["mode"][:n], expected["mode"])
     for name in ("q", "v"):
-        err = np.abs(_columns(log, name, nv)[:n] - expected[name]).max()
+        err = np.abs(run.stack(name)[:n] - expected[name]).max()
         assert err < 1e-8, f"{ref}: {name} differs by {err:.2e}"
 
 
+#: The runs documented to break down: Sim. A and Sim. B as printed (docs/outcomes.md), and
+#: slow_vs, VS kept on through the singularity (Fig. 5, models/planar3/README.md); the others
+#: complete.
+BREAKS_DOWN = {"planar3/slow_vs", "jemrms_sfa/sim_a", "jemrms_sfa/sim_b_printed"}
+#: plant.c's breakdown reasons.
+BREAKDOWN_REASONS = {"non-finite state", "base deflection beyond the breakdown bound",
+                     "generalised velocity beyond the breakdown bound"}
+
+
+def _supervisor_from_modes(run):
+    """t_in, t_out, entries and mode switches read from the mode column: an entry decided at row
+    r shows from row r + 1 (the scenarios' inside modes are not VS)."""
+    inside = run["mode"] != 0
+    changes = np.flatnonzero(inside[1:] != inside[:-1])  # the deciding rows
+    enters = [r for r in changes if inside[r + 1]]
+    exits = [r for r in changes if not inside[r + 1]]
+    t = run.t
+    return (t[enters[0]] if enters else -1.0, t[exits[-1]] if exits else -1.0, len(enters), len(changes))
+
+
 @pytest.mark.parametrize("ref", SCENARIOS)
-def test_logs_and_metrics_are_complete(runs, ref):
-    metrics = runs[ref]
-    log = _read_log(metrics["log"])
-    assert metrics["steps"] == len(log)
-    assert metrics["status"] in ("completed", "breakdown")
-    assert np.all(np.isfinite(_columns(log, "tau", load_scenario(ref).model.n)))
-    on_disk = json.loads(open(metrics["metrics_file"]).read())
-    assert on_disk["final_time"] == pytest.approx(log["t"][-1], abs=2 * metrics["dt"])
+def test_the_metrics_are_those_of_the_logged_rows(logs, ref):
+    run, scenario = logs(ref), load_scenario(ref)
+    m, p, model = run.metrics, scenario.params, scenario.model
+    t, status = run.t, run["status"]
+    assert m["steps"] == len(t)
+    assert m["status"] == ("breakdown" if ref in BREAKS_DOWN else "completed")
+    planned = p["duration"] + p["rest"]
+    assert m["planned_time"] == pytest.approx(planned, abs=1e-12)
+    if m["status"] == "completed":
+        assert m["reason"] == "motion completed" and m["final_time"] == t[-1] == pytest.approx(planned, abs=1e-9)
+    else:
+        assert m["reason"] in BREAKDOWN_REASONS and m["final_time"] == pytest.approx(t[-1] + p["dt"], abs=1e-12)
+        assert m["final_time"] < planned
+    tau = run.stack("tau")
+    assert (np.abs(tau) <= model.torque_limit).all()
+    counts = {name: int(np.count_nonzero(status == value)) for name, value, _ in STATUSES}
+    assert (m["saturations"], m["input_faults"], m["output_faults"]) == (
+        counts["SATURATED"], counts["ERR_INPUT"], counts["ERR_OUTPUT"])
+    assert counts["OK"] + counts["SATURATED"] == len(t)
+    deflection = np.abs(run.stack("q")[:, : model.k] - model.q_rest[: model.k])
+    assert m["max_base_deflection"] == deflection.max(axis=0).tolist()
+    e = np.abs(run.stack("tip") - run.stack("tip_ref"))
+    norm = np.sqrt(e[:, 0] * e[:, 0] + e[:, 1] * e[:, 1] + e[:, 2] * e[:, 2])  # sil.c's order
+    assert (m["max_tip_error"], m["final_tip_error"]) == (norm.max(), norm[-1])
+    assert m["max_tip_error_axis"] == e.max(axis=0).tolist()
+    assert (m["t_in"], m["t_out"], m["entries"], m["mode_switches"]) == _supervisor_from_modes(run)
 
 
-def test_tip_error_stays_zero_outside_the_neighbourhood(runs):
+def test_tip_error_stays_zero_outside_the_neighbourhood(logs):
     # eq. 18 with a perfect model and zero initial error: the tip tracks exactly, up to the
     # sampling of the torque (held over each 1 ms step); first 2 s, in VS, unsaturated.
-    log = _read_log(runs["planar3/slow_vs_off"]["log"])
-    before = (log["mode"] == 0) & (log["t"] < 2.0) & (log["health"] == 0)
-    error = np.abs(_columns(log, "tip", 3) - _columns(log, "tip_ref", 3))[before]
+    run = logs("planar3/slow_vs_off")
+    before = (run["mode"] == 0) & (run.t < 2.0) & (run["health"] == 0)
+    error = np.abs(run.stack("tip") - run.stack("tip_ref"))[before]
     assert before.sum() > 1000 and error.max() < 1e-6, error.max()
 
 
-def test_mc_holds_the_momentum(runs):
+def test_mc_holds_the_momentum(logs):
     # eqs. 28-32: inside the neighbourhood the coupling momentum stays at its value at t_in
-    log = _read_log(runs["planar3/fast_mc"]["log"])
-    inside = np.flatnonzero(log["mode"] == 2)
+    run = logs("planar3/fast_mc")
+    inside = np.flatnonzero(run["mode"] == 2)
     assert len(inside) > 100, "fast_mc never entered MC"
-    held = log["momentum_0"][inside[0] - 1]
-    drift = np.abs(log["momentum_0"][inside] - held).max()
+    held = run["momentum_0"][inside[0] - 1]
+    drift = np.abs(run["momentum_0"][inside] - held).max()
     assert drift <= 0.01 * abs(held), f"momentum moved by {drift:.3g} from {held:.3g}"
+
+
+def _step_jacobian(scenario, dt):
+    """The Jacobian of one step of the Python closed loop (the law at the start of the step, the
+    torque held, RK4) at rest on the start of the path, in VS, by central differences; and the
+    step map itself."""
+    params = dict(scenario.params, duration=1e4, dt=dt)
+    loop = ReferenceLoop(dataclasses.replace(scenario, params=params))
+    ref, nv = loop._reference(0.0), scenario.model.nv
+
+    def step(x):
+        q, v = x[:nv], x[nv:]
+        tau = loop.ctrl.evaluate("vs", q, v, ref, loop.mom_hold, loop.gains, np.zeros(scenario.model.k))["tau"]
+        return np.concatenate(rk4_step(loop._fd, q, v, tau, dt)[:2])
+
+    x0, h = np.concatenate([loop.q, loop.v]), 1e-7
+    J = np.column_stack([(step(x0 + h * e) - step(x0 - h * e)) / (2 * h) for e in np.eye(2 * nv)])
+    return J, step, x0
+
+
+def _base_pole(J, dt, wn):
+    """The base pole pair of the sampled loop, s = ln(z) / dt: the complex one nearest |s| = wn."""
+    s = np.log(np.linalg.eigvals(J).astype(complex)) / dt
+    s = s[np.abs(s.imag) > 1.0]
+    return s[np.argmin(np.abs(np.abs(s) - wn))]
 
 
 def test_vs_adds_its_gain_to_the_base_damping():
     # eq. 23: with the tip held, the base obeys m_eff xddot + (d_b + k_vs) xdot + k_b x = 0 to
-    # first order, m_eff = H_b - H_bm J_e^+ J_eb (the tip's compensation of the base motion).
-    # The coefficients are fitted to a run at dt = 0.2 ms: at the scenarios' 1 ms the sampled
-    # tip loop (K_p = 2e4) takes about 0.5 N s/m of the damping (docs/design.md).
-    base = load_scenario("planar3/slow_vs")
-    x0 = 1e-6
-    params = dict(base.params, duration=1e4, dt=2e-4, initial_deflection=np.array([x0]))
-    result = ReferenceLoop(dataclasses.replace(base, params=params)).run(1.5)
-    model = base.model
+    # first order, m_eff = H_b - H_bm J_e^+ J_eb (the tip's compensation of the base motion). The
+    # loop holds the torque over each step, which costs damping in proportion to dt: the base
+    # poles of the sampled loop (the eigenvalues of one step's Jacobian, the exact linear model
+    # of the loop at rest) tend to eq. 23's as dt -> 0, first order in dt, and the Richardson
+    # extrapolation of dt and dt/2 gives eq. 23's damping and stiffness. The Python loop is the
+    # runtime's twin step for step (tests/test_replay.py).
+    scenario = load_scenario("planar3/slow_vs")
+    model = scenario.model
     ctrl = ReferenceController(model)
-    J_w = ctrl._kinematics(result["q"][0], np.zeros(model.nv))[0]
-    rows = list(model.task_rows)
-    M = ctrl._mass(result["q"][0])
+    q0, rows = model.q_rest, list(model.task_rows)
+    J_w, M = ctrl._kinematics(q0, np.zeros(model.nv))[0], ctrl._mass(q0)
     m_eff = M[0, 0] - (M[:1, 1:] @ np.linalg.pinv(J_w[rows, 1:]) @ J_w[rows, :1])[0, 0]
-    t, x, v = result["t"], result["q"][:, 0], result["v"][:, 0]
-    a = np.gradient(v, t)
-    fit = np.linalg.lstsq(np.column_stack([a, v])[5:-5], -model.base_stiffness[0] * x[5:-5], rcond=None)[0]
-    damping = model.base_damping[0] + params["kvs"][0]
-    assert fit[0] == pytest.approx(m_eff, rel=0.01)
-    assert fit[1] == pytest.approx(damping, rel=0.02), f"fitted damping {fit[1]:.3f}, eq. 23 gives {damping}"
+    damping, stiffness = model.base_damping[0] + scenario.params["kvs"][0], model.base_stiffness[0]
+    steps = (5e-4, 2.5e-4, 1.25e-4)
+    poles = [_base_pole(_step_jacobian(scenario, dt)[0], dt, np.sqrt(stiffness / m_eff)) for dt in steps]
+    d = np.array([-2 * m_eff * s.real for s in poles])
+    k = np.array([m_eff * abs(s) ** 2 for s in poles])
+    for measured, exact in ((d, damping), (k, stiffness)):
+        gaps = exact - measured
+        assert gaps[0] / gaps[1] == pytest.approx(2.0, abs=0.1) and gaps[1] / gaps[2] == pytest.approx(2.0, abs=0.1)
+        assert 2 * measured[2] - measured[1] == pytest.approx(exact, rel=1e-3)
+    assert damping - d[-1] > 0  # the held torque takes damping, it does not add it
+
+
+def test_a_small_deflection_follows_the_sampled_linear_loop():
+    # the run itself, from a base deflection of 1 um at the scenarios' 1 ms: the closed loop is
+    # linear at that size, so its base coordinate is the linear model's J^k x0 (to 1e-4)
+    scenario = load_scenario("planar3/slow_vs")
+    J, step, x0 = _step_jacobian(scenario, 1e-3)
+    x = x0.copy()
+    x[0] += 1e-6
+    linear = x - x0
+    for _ in range(400):
+        x, linear = step(x), J @ linear
+        assert abs(x[0] - x0[0] - linear[0]) <= 1e-4 * np.abs(linear).max()
 
 
 _INIT_ONLY = r"""
