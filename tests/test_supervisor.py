@@ -85,11 +85,12 @@ CASES = [
          accel=(0.0, 0.999, -1.0, 0.0, 0.0, 0.0, 0.0, 2.0),
          det=(1.0, 1.0, 1.0, 0.9, 0.7, 0.45, 0.5, 1.0, 0.1)),
     Case("det_below-det_above",
-         "det_below entry at |det A| = d_max (a negative det A counts), armed at the entry step, "
-         "det_above exit at |det A| = d_max; K_L never given although kl is set",
+         "det_below entry at |det A| = d_max (det A counts by its magnitude: -0.6 is not below, "
+         "-0.5 is), armed at the entry step, det_above exit at |det A| = d_max; K_L never given "
+         "although kl is set",
          {"enter": "det_below", "exit": "det_above", "kl": 3.0, "self_motion_damping": "never"},
          steps=8, enters=(2,), exits=(5,),
-         det=(1.0, 0.6, -0.5, 0.3, -0.49, 0.5, 0.2, 0.2)),
+         det=(1.0, -0.6, -0.5, 0.3, -0.49, 0.5, 0.2, 0.2)),
     Case("time-time",
          "time entry at t = t_in, time exit at t = t_out, whatever det A does",
          {"enter": "time", "exit": "time", "inside_mode": "vs_off"}, steps=11,
