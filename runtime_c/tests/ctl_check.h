@@ -77,6 +77,8 @@ static inline ctl_status_t expected_torque(const ctl_params_t *p, int mode, doub
     traj_init(&traj, p0, R0, DIR, FBM_PATH_LENGTH, p->duration);
     traj_time_law(&traj, t, &s, &sd, &sdd);
     traj_reference(&traj, s, sd, sdd, ref);
+    /* the gains packed here from the layout, not by ctl.c: the expected value must not share the
+     * code it checks */
     for (i = 0; i < 6; ++i) {
         gains[FBM_GAIN_KP + i] = p->kp[i];
         gains[FBM_GAIN_KD + i] = p->kd[i];
