@@ -28,7 +28,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from codegen.contract import MODES, STATUSES, gain_slices, output_layout
+from codegen.contract import MODES, STATUSES, gain_slices, input_layout, output_layout
 from codegen.emit.compiled import load_compiled
 from codegen.paths import BUILD_DIR
 from codegen.reference.controller import ReferenceController
@@ -62,11 +62,11 @@ class Replay:
         """The laws' inputs of the logged rows, in the contract's order: the state, the reference,
         the held momentum, the gains with the logged K_L, and as the measured base acceleration
         the one the law used (what it read when it reads one)."""
-        run = self.run
         gains = np.tile(self.scenario.law_gains(), (len(rows), 1))
-        gains[:, gain_slices(self.model)["kl"]] = run["kl"][rows, None]
-        return [self.q[rows], self.v[rows], self.reference[rows], self.mom_hold[rows], gains,
-                self.vdot_b[rows]]
+        gains[:, gain_slices(self.model)["kl"]] = self.run["kl"][rows, None]
+        named = {"q_all": self.q[rows], "v_all": self.v[rows], "ref": self.reference[rows],
+                 "mom_hold": self.mom_hold[rows], "gains": gains, "vdot_b_meas": self.vdot_b[rows]}
+        return [named[name] for name, _ in input_layout(self.model)]
 
     def logged_outputs(self, rows):
         """The law's outputs as logged (the torque as applied, clamped)."""

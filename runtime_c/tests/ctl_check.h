@@ -62,7 +62,8 @@ static inline ctl_status_t expected_torque(const ctl_params_t *p, int mode, doub
     static genfn_work_mem_t work;
     static const double zeros[FBM_NB] = {0.0};
     double p0[3], R0[9], ref[FBM_NREF], gains[FBM_NGAIN], s, sd, sdd;
-    double out_tau[FBM_NA], qddot_r[FBM_NA], vdot_b[FBM_NB], det_a, margin, momentum[FBM_NMOM];
+    double out_tau[FBM_NA] = {0.0}, qddot_r[FBM_NA] = {0.0}, vdot_b[FBM_NB] = {0.0};
+    double law_det = NAN, margin = NAN, momentum[FBM_NMOM] = {0.0};
     const double *in[FBM_LAW_N_IN];
     double *res[FBM_LAW_N_OUT];
     double *tip_out[2];
@@ -99,12 +100,12 @@ static inline ctl_status_t expected_torque(const ctl_params_t *p, int mode, doub
     res[FBM_LAW_OUT_TAU] = out_tau;
     res[FBM_LAW_OUT_QDDOT_R] = qddot_r;
     res[FBM_LAW_OUT_VDOT_B] = vdot_b;
-    res[FBM_LAW_OUT_DETA] = &det_a;
+    res[FBM_LAW_OUT_DETA] = &law_det;
     res[FBM_LAW_OUT_MARGIN] = &margin;
     res[FBM_LAW_OUT_MOMENTUM] = momentum;
     if (genfn_call(&LAWS[mode], &work, in, FBM_LAW_N_IN, res, FBM_LAW_N_OUT) != 0 ||
         !all_finite_n(out_tau, FBM_NA) || !all_finite_n(qddot_r, FBM_NA) || !all_finite_n(vdot_b, FBM_NB) ||
-        !isfinite(det_a) || !isfinite(margin) || !all_finite_n(momentum, FBM_NMOM)) {
+        !isfinite(law_det) || !isfinite(margin) || !all_finite_n(momentum, FBM_NMOM)) {
         return CTL_ERR_OUTPUT;
     }
     for (i = 0; i < FBM_NA; ++i) {
