@@ -72,6 +72,22 @@ def model(request):
 
 
 @pytest.fixture(scope="session")
+def per_model():
+    """``per_model(kind, model, make)``: ``make()`` computed once per session for each model name.
+
+    The fixtures below depend on ``model``, which a test module may override with more models
+    (tests/test_control.py); pytest caches a session fixture by the parameter of the ``model``
+    definition it first used, so they are function-scoped and keep their values here instead."""
+    cache = {}
+
+    def get(kind, model, make):
+        if (kind, model.name) not in cache:
+            cache[kind, model.name] = make()
+        return cache[kind, model.name]
+    return get
+
+
+@pytest.fixture
 def generated_files(model, request):
     """(folder of the generated C, built shared library) of the model under test."""
     if model.name in fixture_models.OUTSIDE:
@@ -79,19 +95,19 @@ def generated_files(model, request):
     return generated_dir(model.name), REPO_ROOT / "build" / model.name / f"lib{model.name}.so"
 
 
-@pytest.fixture(scope="session")
-def symbolic(model, generated_files):
+@pytest.fixture
+def symbolic(model, generated_files, per_model):
     """Every generated function of the model, as CasADi SX functions (before code generation):
     the ones its generated C came from (derived once, codegen/emit/derived.py)."""
-    return derived_functions(model, generated_files[0])
+    return per_model("symbolic", model, lambda: derived_functions(model, generated_files[0]))
 
 
-@pytest.fixture(scope="session")
-def compiled(model, generated_files):
+@pytest.fixture
+def compiled(model, generated_files, per_model):
     require_built(generated_files[1], "make runtime")
-    return load_compiled(model.name, *generated_files)
+    return per_model("compiled", model, lambda: load_compiled(model.name, *generated_files))
 
 
-@pytest.fixture(scope="session")
-def numeric(model):
-    return NumericReference(model)
+@pytest.fixture
+def numeric(model, per_model):
+    return per_model("numeric", model, lambda: NumericReference(model))

@@ -26,9 +26,9 @@ def _call(f, inputs):
     return {f.name_out(i): np.array(o).ravel() for i, o in enumerate(out)}
 
 
-@pytest.fixture(scope="session")
-def reference(model):
-    return ReferenceController(model)
+@pytest.fixture
+def reference(model, per_model):
+    return per_model("reference", model, lambda: ReferenceController(model))
 
 
 @pytest.mark.parametrize("mode", MODES)
