@@ -452,6 +452,7 @@ def test_logged_reference_matches_the_python_closed_loop(scenario_out):
     assert np.abs(run.stack("tip_ref") - run.reference[:, :3]).max() == 0.0
 
 
+@pytest.mark.slow  # 10 to 25 s
 @pytest.mark.parametrize("ref", ["planar3/fast_mc", "jemrms_sfa/sim_b"])
 def test_analyze_writes_the_json_and_the_figures(scenario_out, tmp_path, ref):
     model = ref.split("/")[0]
@@ -489,6 +490,7 @@ def test_analyze_writes_the_json_and_the_figures(scenario_out, tmp_path, ref):
         assert data["figures"]["damping"] in text
 
 
+@pytest.mark.slow  # 10 to 25 s
 def test_analyze_subcommand_parses_and_runs(scenario_out, tmp_path, capsys):
     parser = argparse.ArgumentParser(prog="fbm")
     sub = parser.add_subparsers(dest="command", required=True)

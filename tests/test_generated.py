@@ -6,6 +6,7 @@ import ctypes
 import re
 
 import numpy as np
+import pytest
 
 from codegen.emit.compiled import load_manifest
 from codegen.emit.generate import generate
@@ -66,6 +67,7 @@ def test_outputs_are_dense(symbolic):
             assert f.sparsity_out(i).is_dense(), f"{f.name()} output {i} is sparse"
 
 
+@pytest.mark.slow  # 10 to 25 s
 def test_regeneration_is_byte_identical_to_the_committed_files(model, generated_files, tmp_path):
     committed = generated_files[0]
     fresh = generate(model.model_file, destination=tmp_path / model.name)

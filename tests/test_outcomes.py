@@ -62,6 +62,7 @@ def test_singularity_locus_figure_draws_the_locus(runs):
         matplotlib.pyplot.close(fig)
 
 
+@pytest.mark.slow  # 10 to 25 s
 def test_report_shows_every_figure_and_outcome(scenario_out, results):
     path, listed = write_report(scenario_out)
     text = path.read_text()
