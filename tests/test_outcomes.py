@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 
 from codegen.paper import figures, outcomes
-from codegen.logs import load_run
 from codegen.paper.report import COMPARISONS, SCENARIOS, write_report
 
 OUTCOME_KEYS = ["slow_deflection", "slow_crossing", "fast_deflection", "fast_tracking", "fast_smoothness",
@@ -19,8 +18,8 @@ OUTCOME_KEYS = ["slow_deflection", "slow_crossing", "fast_deflection", "fast_tra
 
 
 @pytest.fixture(scope="module")
-def runs(scenario_out):
-    return {ref: load_run(ref, scenario_out) for ref in SCENARIOS}
+def runs(logs):
+    return {ref: logs(ref) for ref in SCENARIOS}
 
 
 @pytest.fixture(scope="module")
@@ -64,6 +63,7 @@ def test_singularity_locus_figure_draws_the_locus(runs):
         matplotlib.pyplot.close(fig)
 
 
+@pytest.mark.slow  # 10 to 25 s
 def test_report_shows_every_figure_and_outcome(scenario_out, results):
     path, listed = write_report(scenario_out)
     text = path.read_text()

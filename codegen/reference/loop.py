@@ -77,7 +77,7 @@ class ReferenceLoop:
         self.start_margin = self._margin_at_rest(self.q)
         self.gains = scenario.law_gains(exited=False, start_margin=self.start_margin)
         self.entered = self.inside = self.armed = False
-        self.entries = 0
+        self.entries = self.switches = 0  # entries so far; entries and exits (mode_switches)
         self.t_in = self.t_out = -1.0
         self.s = self.s_prev = 0.0
         self.mom_hold = np.zeros(self.model.control.momentum_rows(k))
@@ -125,7 +125,10 @@ class ReferenceLoop:
                                sdd * L * d, np.zeros(3)])
 
     def _supervise(self, t, out):
+        """Take the law's outputs of the step at ``t``: the mode, the held momentum and K_L of the
+        next step, and the margin the path-timing slack reads then."""
         p = self.p
+        self.last_margin = float(out["margin"])
         det = abs(out["detA"])
         if not self.entered:
             enter = {"never": False, "base_accel": bool(np.any(np.abs(out["vdot_b"]) >= p["a_max"])),
@@ -135,6 +138,7 @@ class ReferenceLoop:
                 self.entered = self.inside = True
                 self.t_in = t if self.entries == 0 else self.t_in
                 self.entries += 1
+                self.switches += 1
                 self.mode = MODES[p["inside_mode"]]
                 self.armed = self._arms_exit(out)
                 self.mom_hold = np.array(out["momentum"], float)
@@ -145,6 +149,7 @@ class ReferenceLoop:
                      "margin_above": self.armed and out["margin"] >= p["margin_out"]}[p["exit"]]
             if leave:
                 self.inside, self.t_out = False, t
+                self.switches += 1
                 if p["replan"]:
                     self._replan(t)
                 self.mode = MODES[p["outside_mode"]]
@@ -192,7 +197,6 @@ class ReferenceLoop:
             for key, value in (("t", t), ("mode", mode), ("q", self.q), ("v", self.v), ("tau", tau),
                                ("detA", out["detA"])):
                 rows[key].append(np.copy(value))
-            self.last_margin = float(out["margin"])
             self._supervise(t, out)
             self._rk4(tau, dt)
         return {key: np.array(value) for key, value in rows.items()}
