@@ -18,7 +18,7 @@ CC ?= cc
 # exception (CasADi's functions take arg/res/iw/w/mem whether they use them or not).
 GEN_CFLAGS := -std=c99 -pedantic -Wall -Wextra -Werror -Wno-unused-parameter -O2 -fPIC
 
-# The hand-written runtime: the flight-style bar of STYLE.md, no exception.
+# The hand-written runtime: the flight-style bar (docs/flight.md), no exception.
 RUNTIME_CFLAGS := -std=c99 -pedantic -Wall -Wextra -Wshadow -Wconversion -Wdouble-promotion \
 	-Wfloat-equal -Wvla -Werror -O2
 RUNTIME_LIB_SRC := ctl.c ctl_params.c genfn.c traj.c plant.c params.c
@@ -28,6 +28,10 @@ TEST_HEADERS := $(wildcard runtime_c/tests/*.h)
 CTEST_CFLAGS := $(filter-out -O2,$(RUNTIME_CFLAGS)) -O1 -g \
 	-fsanitize=address,undefined,float-divide-by-zero -fno-sanitize-recover=all
 CTESTS := test_ctl test_params
+# C tests of the runtime's own logic, linked with a test double of the generated functions
+# (runtime_c/tests/model_double.c) instead of the model's C: scripted law outputs for the
+# supervisor, closed-form oscillators for the plant.
+CTESTS_DOUBLE := test_traj test_plant test_supervisor
 
 # What generation runs: a change here reruns `fbm generate`, which leaves the files alone when
 # the C it makes is the same (their digests cover the model's inputs and the C, not these).
@@ -35,24 +39,29 @@ GEN_SOURCES := $(wildcard codegen/*.py codegen/derive/*.py codegen/emit/*.py) co
 SHARED_LIBS := $(foreach m,$(MODELS),build/$(m)/lib$(m).so)
 STATIC_LIBS := $(foreach m,$(MODELS),build/$(m)/lib$(m).a)
 SIL_EXES := $(foreach m,$(MODELS),build/$(m)/fbm_sil)
-CTEST_EXES := $(foreach m,$(MODELS),$(foreach t,$(CTESTS),build/$(m)/tests/$(t)))
+CTEST_EXES := $(foreach m,$(MODELS),$(foreach t,$(CTESTS) $(CTESTS_DOUBLE),build/$(m)/tests/$(t)))
 MANIFESTS := $(foreach m,$(MODELS),generated/$(m)/manifest.json)
-# The paper's six simulations and the two other versions of Sim. B (the report reads their logs).
+# The paper's six simulations, the two other versions of Sim. B and the switching-free law on the
+# paper's paths (the report reads their logs).
 PAPER_SCENARIOS := planar3/slow_vs planar3/slow_vs_off planar3/fast_vs_off planar3/fast_mc \
-	jemrms_sfa/sim_a jemrms_sfa/sim_b jemrms_sfa/sim_b_printed jemrms_sfa/sim_b_auto
+	jemrms_sfa/sim_a jemrms_sfa/sim_b jemrms_sfa/sim_b_printed jemrms_sfa/sim_b_auto \
+	planar3/slow_sr planar3/fast_sr planar3/fast_sr_retime jemrms_sfa/sim_sr
 PAPER_LOGS := $(PAPER_SCENARIOS:%=out/%.json)
 
-.PHONY: setup generate runtime ctests test demo clean help path-scan sim simulate report analyze
+.PHONY: setup generate runtime ctests test test-py demo clean help path-scan sim simulate report analyze sweep
 
 help:
 	@echo "make setup     venv, Python packages, the Pinocchio-CasADi bridge (once)"
 	@echo "make generate  C and manifest.json for every model into generated/"
 	@echo "make runtime   libraries of the generated code, the C runtime and fbm_sil into build/"
 	@echo "make sim SCENARIO=<model>/<name>   run one scenario, logs in out/<model>/"
-	@echo "make test      everything above, then the test suite"
+	@echo "make test      everything above, the flight checks and the bench build, then the whole suite"
+	@echo "make test-py   the Python suite on the built libraries (the rest skips with a reason)"
+	@echo "make check     the flight-style checks of the C (docs/flight.md)"
 	@echo "make simulate  the paper's six scenarios and the other two versions of Sim. B (logs in out/)"
 	@echo "make analyze   linearised stability analysis along those runs (out/analysis/)"
 	@echo "make report    figures and out/report.html from those logs"
+	@echo "make sweep     the paper's switching and the switching-free law on 20 paths per model (docs/sweep.md)"
 	@echo "make demo      set-up, generation, build, the runs, analysis, figures, report (default target)"
 
 setup: $(SETUP_STAMP) $(BRIDGE)
@@ -102,6 +111,12 @@ build/$(1)/tests/%: runtime_c/tests/%.c $(addprefix runtime_c/,$(RUNTIME_LIB_SRC
 	@mkdir -p $$(@D)
 	$(CC) $(CTEST_CFLAGS) -DFBM_MODEL_HEADER='"$(1)_model.h"' -Igenerated/$(1) -Iruntime_c \
 		$$< $(addprefix runtime_c/,$(RUNTIME_LIB_SRC)) build/$(1)/lib$(1).a -o $$@ -lm
+
+$(foreach t,$(CTESTS_DOUBLE),build/$(1)/tests/$(t)): build/$(1)/tests/%: runtime_c/tests/%.c runtime_c/tests/model_double.c \
+		$(addprefix runtime_c/,$(RUNTIME_LIB_SRC)) $(RUNTIME_HEADERS) $(TEST_HEADERS) generated/$(1)/manifest.json
+	@mkdir -p $$(@D)
+	$(CC) $(CTEST_CFLAGS) -DFBM_MODEL_HEADER='"$(1)_model.h"' -Igenerated/$(1) -Iruntime_c \
+		$$< runtime_c/tests/model_double.c $(addprefix runtime_c/,$(RUNTIME_LIB_SRC)) -o $$@ -lm
 endef
 $(foreach m,$(MODELS),$(eval $(call model_rules,$(m))))
 
@@ -111,6 +126,11 @@ out/$(1).json: models/$(dir $(1))scenarios/$(notdir $(1)).toml build/$(dir $(1))
 	$(FBM) simulate $(1)
 endef
 $(foreach s,$(PAPER_SCENARIOS),$(eval $(call scenario_rule,$(s))))
+
+# The path sweep (docs/sweep.md): 20 paths per model, the paper's switching and the switching-free
+# law on each (a few minutes; not part of test).
+sweep: runtime
+	$(FBM) sweep $(MODELS) --markdown docs/sweep.md
 
 path-scan: runtime
 	@for m in $(MODELS); do echo "== det A along the path of $$m"; $(FBM) path-scan $$m; done
@@ -132,7 +152,13 @@ sim: runtime
 
 ctests: $(CTEST_EXES)
 
+# The whole suite, everything built first (a missing build is then a failure, not a skip).
 test: runtime ctests check bench-build
+	FBM_REQUIRE_BUILDS=1 $(PY) -m pytest
+
+# The Python suite on the libraries alone: what needs the C tests or the bench harness skips
+# with the command that builds it.
+test-py: runtime
 	$(PY) -m pytest
 
 demo: runtime analyze report

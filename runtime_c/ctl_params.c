@@ -24,7 +24,22 @@ void ctl_params_default(ctl_params_t *params)
     }
     params->kl = 0.0;
     params->self_motion_damping = CTL_DAMP_NEVER;
+    params->outside_mode = CTL_MODE_VS;
     params->inside_mode = CTL_MODE_VS_OFF;
+    params->sr_eps = 0.0;
+    params->sr_lambda = 0.0;
+    params->sr_h = 0.0;
+    params->retime = 0;
+    params->retime_margin = 1.0;
+    params->retime_min_rate = 1.0;
+    params->retime_time = 0.1;
+    {
+        static const double direction[3] = FBM_PATH_DIRECTION; /* the model's path by default */
+        for (i = 0; i < 3; ++i) {
+            params->path_direction[i] = direction[i];
+        }
+    }
+    params->path_length = FBM_PATH_LENGTH;
     params->enter = CTL_ENTER_NEVER;
     params->exit = CTL_EXIT_NEVER;
     params->a_max = 1.0;
@@ -55,6 +70,19 @@ static int all_nonneg(const double *x, int n)
     return 1;
 }
 
+static int unit_vector(const double d[3])
+{
+    double n2 = 0.0;
+    int i;
+    for (i = 0; i < 3; ++i) {
+        if (!isfinite(d[i])) {
+            return 0;
+        }
+        n2 += d[i] * d[i];
+    }
+    return fabs(n2 - 1.0) <= 2e-9;
+}
+
 /* Each check: a condition and the text reported when it fails. */
 ctl_status_t ctl_params_check(const ctl_params_t *params, const char **what)
 {
@@ -76,14 +104,28 @@ ctl_status_t ctl_params_check(const ctl_params_t *params, const char **what)
         bad = "kmc must be finite numbers >= 0";
     } else if (!is_nonneg(p->kl)) {
         bad = "kl must be a finite number >= 0";
-    } else if (p->self_motion_damping < CTL_DAMP_NEVER || p->self_motion_damping > CTL_DAMP_ALWAYS) {
-        bad = "self_motion_damping must be never, after_exit or always";
-    } else if (p->inside_mode < CTL_MODE_VS || p->inside_mode > CTL_MODE_MC) {
-        bad = "inside_mode must be vs, vs_off or mc";
-    } else if (p->enter < CTL_ENTER_NEVER || p->enter > CTL_ENTER_MARGIN_BELOW) {
-        bad = "enter must be never, base_accel, det_below, time or margin_below";
-    } else if (p->exit < CTL_EXIT_NEVER || p->exit > CTL_EXIT_MARGIN_ABOVE) {
-        bad = "exit must be never, det_above, time or margin_above";
+    } else if (p->self_motion_damping < 0 || p->self_motion_damping >= (int)CTL_DAMP_COUNT) {
+        bad = "self_motion_damping must be a ctl_damping_t value (CTL_DAMP_*)";
+    } else if (p->inside_mode < 0 || p->inside_mode >= FBM_N_MODES || p->outside_mode < 0 ||
+               p->outside_mode >= FBM_N_MODES) {
+        bad = "inside_mode and outside_mode must be ctl_mode_t values (CTL_MODE_*)";
+    } else if (!is_nonneg(p->sr_eps) || !is_nonneg(p->sr_lambda)) {
+        bad = "sr_eps and sr_lambda must be finite numbers >= 0";
+    } else if (!(is_nonneg(p->sr_h) && p->sr_h <= 1.0)) {
+        bad = "sr_h must be in [0, 1]";
+    } else if (!unit_vector(p->path_direction) || !(is_pos(p->path_length) && p->path_length <= 1e3)) {
+        bad = "path_direction must be a unit vector (to 1e-9) and path_length in (0, 1e3] m";
+    } else if (p->retime != 0 && p->retime != 1) {
+        bad = "retime must be 0 or 1";
+    } else if (p->retime == 1 && p->enter != CTL_ENTER_NEVER) {
+        bad = "retime needs enter = never (it is the switching-free path-timing slack)";
+    } else if (!is_pos(p->retime_margin) || !is_pos(p->retime_time) ||
+               !(is_pos(p->retime_min_rate) && p->retime_min_rate <= 1.0)) {
+        bad = "retime_margin and retime_time must be > 0, retime_min_rate in (0, 1]";
+    } else if (p->enter < 0 || p->enter >= (int)CTL_ENTER_COUNT) {
+        bad = "enter must be a ctl_enter_t value (CTL_ENTER_*)";
+    } else if (p->exit < 0 || p->exit >= (int)CTL_EXIT_COUNT) {
+        bad = "exit must be a ctl_exit_t value (CTL_EXIT_*)";
     } else if (!is_pos(p->a_max)) {
         bad = "a_max must be > 0";
     } else if (!is_pos(p->d_max)) {

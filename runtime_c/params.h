@@ -11,7 +11,7 @@
  *   kd                    6 numbers >= 0 (1/s)
  *   kvs                   FBM_NB numbers >= 0
  *   kmc                   FBM_NMOM numbers >= 0
- *   inside_mode           vs | vs_off | mc
+ *   inside_mode           a mode of FBM_MODES: vs | vs_off | mc | sr
  *   enter                 never | base_accel | det_below | time | margin_below
  *   exit                  never | det_above | time | margin_above
  *   a_max                 > 0
@@ -31,6 +31,19 @@
  *   self_motion_damping   never | after_exit | always: when K_L acts
  *   margin_in             in (0, 1], the reaction margin that enters the neighbourhood
  *   margin_out            in [margin_in, 1], the reaction margin that leaves it
+ *   outside_mode          a mode (as inside_mode): the law outside the neighbourhood
+ *   sr_eps                >= 0, the SR law's damping threshold, times the margin at the start
+ *   sr_lambda             >= 0, the SR law's largest damping, times the margin at the start
+ *   sr_h                  in [0, 1], the weight of Hdot_bm qdot in the SR law's reaction
+ *   retime                0 | 1, the path-timing slack (needs enter = never)
+ *   retime_margin         > 0, the margin below which the path slows, times the margin at the start
+ *   retime_min_rate       in (0, 1], the path's rate where the margin vanishes
+ *   retime_time           > 0 s, the time constant of the rate's lag
+ *   path_direction        3 numbers, the unit direction of the tip path (world frame)
+ *   path_length           in (0, 1e3] m, the length of the path from the tip's start
+ *   initial_arm           FBM_NA numbers, the actuated joints at t = 0 (rad or m)
+ *   log_every             integer in [0, 1000000]: the CSV gets every N-th step and the last
+ *                         one (1: every step; 0: no rows, the JSON metrics only)
  *
  * Details of the syntax (as implemented by params.c):
  *   - Keys are case-sensitive and may appear in any order. Spaces and tabs around the key, the
@@ -69,6 +82,8 @@ typedef struct {
     plant_limits_t plant;
     double rest;                              /* s */
     double initial_deflection[FBM_NB];
+    double initial_arm[FBM_NA];              /* the actuated joints at t = 0 */
+    int log_every;                           /* CSV rows: every N-th step and the last; 0: none */
 } sil_params_t;
 
 /* Parse and validate a parameter file held in memory (`text`, `length` bytes, need not be

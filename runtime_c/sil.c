@@ -29,6 +29,7 @@ static genfn_work_mem_t g_sil_work;
 typedef struct {
     double max_deflection[FBM_NB];
     double max_tip_error;        /* norm of the position error, m */
+    double max_torque_ratio;     /* largest |tau_i| / limit_i over the run */
     double max_tip_error_axis[3];
     double final_tip_error;
     double t_in, t_out;
@@ -51,42 +52,75 @@ static int tip_position(const double q[FBM_NV], double p[3])
     return genfn_call(&TIP, &g_sil_work, in, 1, out, 2);
 }
 
+/* The log's columns, in order: a name and how many numbered entries (0 for a single column).
+ * The JSON lists the resulting names, so a reader needs no other description of the CSV. */
+typedef struct {
+    const char *name;
+    int count;
+} column_t;
+
+static const column_t COLUMNS[] = {
+    {"t", 0}, {"mode", 0}, {"status", 0}, {"q", FBM_NV}, {"v", FBM_NV}, {"tau", FBM_NA},
+    {"detA", 0}, {"margin", 0}, {"tip", 3}, {"tip_ref", 3}, {"vdot_b", FBM_NB},
+    {"momentum", FBM_NMOM}, {"mom_hold", FBM_NMOM}, {"kl", 0}, {"ref", FBM_NREF}, {"s", 0},
+    {"health", 0}};
+enum { N_COLUMN_GROUPS = (int)(sizeof COLUMNS / sizeof COLUMNS[0]) };
+
+static void write_names(FILE *f, const char *first, const char *sep, const char *quote)
+{
+    int g, i;
+    fputs(first, f);
+    for (g = 0; g < N_COLUMN_GROUPS; ++g) {
+        if (COLUMNS[g].count == 0) {
+            fprintf(f, "%s%s%s%s", g ? sep : "", quote, COLUMNS[g].name, quote);
+        }
+        for (i = 0; i < COLUMNS[g].count; ++i) {
+            fprintf(f, "%s%s%s_%d%s", g || i ? sep : "", quote, COLUMNS[g].name, i, quote);
+        }
+    }
+}
+
 static void write_header(FILE *f)
 {
+    write_names(f, "", ",", "");
+    fputc('\n', f);
+}
+
+static void write_numbers(FILE *f, const double *x, int n)
+{
     int i;
-    fputs("t,mode,status", f);
-    for (i = 0; i < FBM_NV; ++i) fprintf(f, ",q_%d", i);
-    for (i = 0; i < FBM_NV; ++i) fprintf(f, ",v_%d", i);
-    for (i = 0; i < FBM_NA; ++i) fprintf(f, ",tau_%d", i);
-    fputs(",detA,margin", f);
-    for (i = 0; i < 3; ++i) fprintf(f, ",tip_%d", i);
-    for (i = 0; i < 3; ++i) fprintf(f, ",tip_ref_%d", i);
-    for (i = 0; i < FBM_NB; ++i) fprintf(f, ",vdot_b_%d", i);
-    for (i = 0; i < FBM_NMOM; ++i) fprintf(f, ",momentum_%d", i);
-    fputs(",s,health\n", f);
+    for (i = 0; i < n; ++i) fprintf(f, ",%.17g", x[i]);
 }
 
 static void write_row(FILE *f, double t, int status, const double q[FBM_NV], const double v[FBM_NV],
                       const double tau[FBM_NA], const double tip[3], const ctl_telemetry_t *tel)
 {
-    int i;
-    fprintf(f, "%.12g,%d,%d", t, tel->mode, status);
-    for (i = 0; i < FBM_NV; ++i) fprintf(f, ",%.12g", q[i]);
-    for (i = 0; i < FBM_NV; ++i) fprintf(f, ",%.12g", v[i]);
-    for (i = 0; i < FBM_NA; ++i) fprintf(f, ",%.12g", tau[i]);
-    fprintf(f, ",%.12g,%.12g", tel->det_a, tel->margin);
-    for (i = 0; i < 3; ++i) fprintf(f, ",%.12g", tip[i]);
-    for (i = 0; i < 3; ++i) fprintf(f, ",%.12g", tel->ref[i]);
-    for (i = 0; i < FBM_NB; ++i) fprintf(f, ",%.12g", tel->vdot_b[i]);
-    for (i = 0; i < FBM_NMOM; ++i) fprintf(f, ",%.12g", tel->momentum[i]);
-    fprintf(f, ",%.12g,%u\n", tel->s, tel->health.flags);
+    /* in the order of COLUMNS */
+    fprintf(f, "%.17g,%d,%d", t, tel->mode, status);
+    write_numbers(f, q, FBM_NV);
+    write_numbers(f, v, FBM_NV);
+    write_numbers(f, tau, FBM_NA);
+    fprintf(f, ",%.17g,%.17g", tel->det_a, tel->margin);
+    write_numbers(f, tip, 3);
+    write_numbers(f, tel->ref + FBM_REF_P_D, 3);
+    write_numbers(f, tel->vdot_b, FBM_NB);
+    write_numbers(f, tel->momentum, FBM_NMOM);
+    write_numbers(f, tel->mom_hold, FBM_NMOM);
+    write_numbers(f, &tel->kl, 1);
+    write_numbers(f, tel->ref, FBM_NREF);
+    fprintf(f, ",%.17g,%u\n", tel->s, tel->health.flags);
 }
 
-static void update_metrics(metrics_t *m, const double q[FBM_NV], const double tip[3],
+static void update_metrics(metrics_t *m, const double q[FBM_NV], const double tip[3], const double tau[FBM_NA],
                            const ctl_telemetry_t *tel)
 {
+    static const double limit[FBM_NA] = FBM_TORQUE_LIMIT;
     double norm2 = 0.0;
     int i;
+    for (i = 0; i < FBM_NA; ++i) {
+        const double r = fabs(tau[i]) / limit[i];
+        if (r > m->max_torque_ratio) m->max_torque_ratio = r;
+    }
     for (i = 0; i < FBM_NB; ++i) {
         const double d = fabs(q[i] - Q_REST[i]);
         if (d > m->max_deflection[i]) m->max_deflection[i] = d;
@@ -108,26 +142,35 @@ static void write_list(FILE *f, const char *key, const double *x, int n)
 {
     int i;
     fprintf(f, "  \"%s\": [", key);
-    for (i = 0; i < n; ++i) fprintf(f, "%s%.12g", i ? ", " : "", x[i]);
+    for (i = 0; i < n; ++i) fprintf(f, "%s%.17g", i ? ", " : "", x[i]);
     fputs("],\n", f);
 }
 
-static void write_json(FILE *f, const metrics_t *m, const sil_params_t *p, double wall)
+static void write_json(FILE *f, const metrics_t *m, const sil_params_t *p, double wall, const char *csv,
+                       long csv_bytes)
 {
     fputs("{\n", f);
     fprintf(f, "  \"model\": \"%s\",\n", FBM_MODEL_NAME);
+    fprintf(f, "  \"input_hash\": \"%s\",\n", FBM_INPUT_HASH);
+    fprintf(f, "  \"code_digest\": \"%s\",\n", FBM_CODE_DIGEST);
+    fprintf(f, "  \"csv\": \"%s\",\n", csv);
+    fprintf(f, "  \"csv_bytes\": %ld,\n", csv_bytes);
+    write_names(f, "  \"columns\": [", ", ", "\"");
+    fputs("],\n", f);
     fprintf(f, "  \"status\": \"%s\",\n", m->breakdown ? "breakdown" : "completed");
     fprintf(f, "  \"reason\": \"%s\",\n", m->reason);
-    fprintf(f, "  \"final_time\": %.12g,\n", m->final_time);
-    fprintf(f, "  \"planned_time\": %.12g,\n", p->ctl.duration + p->rest);
+    fprintf(f, "  \"final_time\": %.17g,\n", m->final_time);
+    fprintf(f, "  \"planned_time\": %.17g,\n", p->ctl.duration + p->rest);
     fprintf(f, "  \"steps\": %lu,\n", m->steps);
-    fprintf(f, "  \"dt\": %.12g,\n", p->ctl.dt);
+    fprintf(f, "  \"dt\": %.17g,\n", p->ctl.dt);
     write_list(f, "max_base_deflection", m->max_deflection, FBM_NB);
-    fprintf(f, "  \"max_tip_error\": %.12g,\n", m->max_tip_error);
+    fprintf(f, "  \"max_tip_error\": %.17g,\n", m->max_tip_error);
+    fprintf(f, "  \"max_torque_ratio\": %.17g,\n", m->max_torque_ratio);
+    fprintf(f, "  \"log_every\": %d,\n", p->log_every);
     write_list(f, "max_tip_error_axis", m->max_tip_error_axis, 3);
-    fprintf(f, "  \"final_tip_error\": %.12g,\n", m->final_tip_error);
-    fprintf(f, "  \"t_in\": %.12g,\n", m->t_in);
-    fprintf(f, "  \"t_out\": %.12g,\n", m->t_out);
+    fprintf(f, "  \"final_tip_error\": %.17g,\n", m->final_tip_error);
+    fprintf(f, "  \"t_in\": %.17g,\n", m->t_in);
+    fprintf(f, "  \"t_out\": %.17g,\n", m->t_out);
     fprintf(f, "  \"entries\": %d,\n", m->entries);
     fprintf(f, "  \"saturations\": %lu,\n", m->health.saturations);
     fprintf(f, "  \"input_faults\": %lu,\n", m->health.input_faults);
@@ -144,10 +187,11 @@ static int run(const sil_params_t *p, FILE *csv, metrics_t *m)
     ctl_telemetry_t tel;
     const double total = p->ctl.duration + p->rest;
     const unsigned long n_steps = (unsigned long)floor(total / p->ctl.dt + 0.5);
+    double q_row[FBM_NV], v_row[FBM_NV];
     unsigned long step, next_report = 0ul;
     int i;
     for (i = 0; i < FBM_NV; ++i) {
-        q[i] = Q_REST[i] + (i < FBM_NB ? p->initial_deflection[i] : 0.0);
+        q[i] = i < FBM_NB ? Q_REST[i] + p->initial_deflection[i] : p->initial_arm[i - FBM_NB];
         v[i] = 0.0;
         vdot[i] = 0.0;
     }
@@ -160,13 +204,20 @@ static int run(const sil_params_t *p, FILE *csv, metrics_t *m)
         const double t = (double)step * p->ctl.dt;
         ctl_status_t cs;
         plant_status_t ps;
+        int logged;
         for (i = 0; i < FBM_NB; ++i) vdot_b_meas[i] = vdot[i];
         cs = ctl_step(t, q, v, vdot_b_meas, tau, &tel);
         if (tip_position(q, tip) != 0) {
             return EXIT_SETUP;
         }
-        write_row(csv, t, (int)cs, q, v, tau, tip, &tel);
-        update_metrics(m, q, tip, &tel);
+        logged = p->log_every > 0 && (step % (unsigned long)p->log_every == 0ul || step == n_steps);
+        if (logged) {
+            write_row(csv, t, (int)cs, q, v, tau, tip, &tel);
+        } else {
+            memcpy(q_row, q, sizeof q_row); /* kept in case this is the last step */
+            memcpy(v_row, v, sizeof v_row);
+        }
+        update_metrics(m, q, tip, tau, &tel);
         m->final_time = t;
         m->steps = step + 1ul;
         if (step >= next_report) {
@@ -179,6 +230,9 @@ static int run(const sil_params_t *p, FILE *csv, metrics_t *m)
         }
         ps = plant_rk4(q, v, tau, p->ctl.dt, &p->plant, vdot);
         if (ps != PLANT_OK) {
+            if (!logged && p->log_every > 0) {
+                write_row(csv, t, (int)cs, q_row, v_row, tau, tip, &tel); /* a log ends at its last step */
+            }
             m->breakdown = 1;
             m->reason = plant_status_name(ps);
             m->final_time = t + p->ctl.dt;
@@ -189,16 +243,23 @@ static int run(const sil_params_t *p, FILE *csv, metrics_t *m)
     return EXIT_DONE;
 }
 
-static int finish(FILE *f, const char *partial, const char *final_name)
+/* Close a file written under its .partial name; 0 and the file removed on any write error. */
+static int close_partial(FILE *f, const char *partial)
 {
     int ok = !ferror(f);
     ok = (fclose(f) == 0) && ok;
-    if (!ok || rename(partial, final_name) != 0) {
+    if (!ok) {
         remove(partial);
-        fprintf(stderr, "fbm_sil: cannot write %s\n", final_name);
-        return 0;
+        fprintf(stderr, "fbm_sil: cannot write %s\n", partial);
     }
-    return 1;
+    return ok;
+}
+
+/* The final name's last path component (the JSON names its CSV by it). */
+static const char *base_name(const char *path)
+{
+    const char *slash = strrchr(path, '/');
+    return slash != NULL ? slash + 1 : path;
 }
 
 int main(int argc, char **argv)
@@ -209,6 +270,7 @@ int main(int argc, char **argv)
         json_part[PATH_MAX_LEN];
     FILE *csv, *json;
     struct timespec start, end;
+    long csv_bytes;
     int rc;
     if (argc != 3) {
         fprintf(stderr, "usage: fbm_sil PARAMS OUT_PREFIX   (model %s)\n", FBM_MODEL_NAME);
@@ -247,15 +309,27 @@ int main(int argc, char **argv)
         fprintf(stderr, "fbm_sil: cannot open %s for writing\n", json_part);
         return EXIT_IO;
     }
+    /* Both files are complete and closed under their .partial names before either is renamed,
+     * so the old pair stays until the new one is whole; the JSON names its CSV and its size, so
+     * a pair mixed by a kill between the two renames is detected by the reader. */
+    fflush(csv);
+    csv_bytes = ftell(csv);
     write_json(json, &metrics, &params,
-               (double)(end.tv_sec - start.tv_sec) + 1e-9 * (double)(end.tv_nsec - start.tv_nsec));
-    if (!finish(csv, csv_part, csv_name)) {
+               (double)(end.tv_sec - start.tv_sec) + 1e-9 * (double)(end.tv_nsec - start.tv_nsec),
+               base_name(csv_name), csv_bytes);
+    if (!close_partial(csv, csv_part)) {
         fclose(json);
         remove(json_part);
         return EXIT_IO;
     }
-    if (!finish(json, json_part, json_name)) {
-        remove(csv_name);
+    if (!close_partial(json, json_part)) {
+        remove(csv_part);
+        return EXIT_IO;
+    }
+    if (rename(csv_part, csv_name) != 0 || rename(json_part, json_name) != 0) {
+        remove(csv_part);
+        remove(json_part);
+        fprintf(stderr, "fbm_sil: cannot rename the logs into place at %s\n", argv[2]);
         return EXIT_IO;
     }
     printf("%s %s at t = %.3f s: %s\n", FBM_MODEL_NAME, metrics.breakdown ? "breakdown" : "completed",

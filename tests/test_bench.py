@@ -2,8 +2,9 @@
 documented keys, every pair it times computed the same numbers, no timed call allocates, and the
 report renders from the JSON.
 
-The harness executables are built by `make bench-build` (`make test` builds them); the test is
-skipped when they are missing or older than their sources.
+The harness executables are built by `make bench-build` (a few minutes, so not by the test
+suite itself); the test is skipped when they are missing or older than their sources (a failure
+under `make test`, which builds them first).
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import sys
 import pytest
 
 from codegen.paths import REPO_ROOT
+from helpers import require_built
 
 sys.path.insert(0, str(REPO_ROOT / "bench"))
 
@@ -40,13 +42,9 @@ def _sources():
 
 @pytest.fixture(scope="module")
 def bench_result(tmp_path_factory):
-    exes = [REPO_ROOT / "build" / "bench" / m / f"harness_{b}" for m in MODELS for b in BUILDS]
-    missing = [e for e in exes if not e.is_file()]
-    if missing:
-        pytest.skip(f"{missing[0].relative_to(REPO_ROOT)} is not built: run `make bench-build`")
-    newest = max(p.stat().st_mtime for p in _sources())
-    if any(e.stat().st_mtime < newest for e in exes):
-        pytest.skip("the bench harness is older than its sources: run `make bench-build`")
+    for m in MODELS:
+        for b in BUILDS:
+            require_built(REPO_ROOT / "build" / "bench" / m / f"harness_{b}", "make bench-build", _sources())
     tmp = tmp_path_factory.mktemp("bench")
     out = tmp / "bench.json"
     proc = subprocess.run([sys.executable, str(REPO_ROOT / "bench" / "run.py"), "--quick", "--no-doc",

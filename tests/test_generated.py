@@ -12,7 +12,7 @@ from codegen.emit.compiled import load_manifest
 from codegen.emit.generate import generate
 from codegen.paths import REPO_ROOT
 
-from conftest import assert_rel, random_control_inputs
+from helpers import assert_rel, random_control_inputs
 
 REQUIRED_KEYS = {"library", "urdf", "model_file", "flexible_joints", "actuated_joints",
                  "end_effector_frame", "je_frame", "input_hash", "casadi", "pinocchio", "functions"}
@@ -67,6 +67,7 @@ def test_outputs_are_dense(symbolic):
             assert f.sparsity_out(i).is_dense(), f"{f.name()} output {i} is sparse"
 
 
+@pytest.mark.slow  # 10 to 25 s
 def test_regeneration_is_byte_identical_to_the_committed_files(model, generated_files, tmp_path):
     committed = generated_files[0]
     fresh = generate(model.model_file, destination=tmp_path / model.name)

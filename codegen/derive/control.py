@@ -17,7 +17,7 @@ outputs
     [0, 1], the dimensionless distance of the VS law from its singularity: docs/design.md),
     ``momentum`` (k_mom, the momentum ``ctrl_mc`` holds, for sample-and-hold).
 
-The laws (section 2 of the SPEC; eq. N are the paper's):
+The laws (docs/method.md; eq. N are the paper's):
 
 * resolved acceleration, eq. 15: ``Vdot_r = Vdot_d + K_d (V_d - V_e) + K_p e`` in the world
   frame, ``e = [p_d - p; e_R]`` with the orientation error
@@ -36,6 +36,10 @@ The laws (section 2 of the SPEC; eq. N are the paper's):
 * VS off: the null-space term removed (``beta = 0``, eq. 26);
 * MC (eqs. 13, 16, 28-32, 38): ``qddot_r = A_mc^+ ([rhs_mc; F_r - Hdot_mom qdot])`` with the
   kept tip rows and the momentum rows, ``F_r = K_mc (mom_hold - L_mom)``, no null-space term;
+* SR, the switching-free law (ours, docs/design.md): ``qddot_r = J_e^+ rhs + P_Je z``,
+  ``z = B^# K_vs v_b - K_L P_Je qdot`` with ``B = H_bm P_Je`` and the damped inverse
+  ``B^# = B^T (B B^T + lambda^2 I)^-1``, ``lambda`` rising as the reaction margin falls below
+  ``sr_eps``; no ``Hdot_bm qdot`` in the reaction;
 * computed torque, eq. 17: ``tau = H_m qddot_r + c_m + D_m qdot + H_bm^T Vdot_b`` with ``c_m``
   from RNEA (or, the same value, ``rnea(q, v, [Vdot_b; qddot_r])[k:] + D_m qdot``, whichever
   has fewer operations).  With ``base_acceleration = model``, ``Vdot_b`` solves the base row of eq. 1 with
@@ -50,19 +54,10 @@ import numpy as np
 
 from .equivalence import sx_function
 from ..contract import MODES, REF, gain_slices, input_layout, output_layout
-from .linalg import MinNormSolver, cofactor_null_vector, frobenius_margin, gram_det, signed_det, solve_square
+from .linalg import (MinNormSolver, blockdiag_rotation, cofactor_null_vector, damped_least_squares,
+                     frobenius_margin, gram_det, signed_det, solve_square, vee_skew)
 from .options import PROJECT
 from .symbolic import momentum_matrix
-
-
-def _blockdiag(R):
-    Z = ca.SX.zeros(3, 3)
-    return ca.vertcat(ca.horzcat(R, Z), ca.horzcat(Z, R))
-
-
-def _vee_skew(R):
-    """``vee((R - R^T) / 2)``: ``sin(angle) axis`` of a rotation matrix."""
-    return 0.5 * ca.vertcat(R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1])
 
 
 class _Quantities:
@@ -80,7 +75,7 @@ class _Quantities:
         self.c_b, self.c_m = b[:k], b[k:]
         p, R, J_w, _, drift = pf[f"frame_{model.ee_frame}"](q, v)
         R_b = pf[f"frame_{model.je_frame}"](q, v)[1]
-        to_base = _blockdiag(R_b.T)
+        to_base = blockdiag_rotation(R_b.T)
         rows = list(model.task_rows)
         self.J_e = ca.mtimes(to_base, J_w[:, k:])[rows, :]
         self.J_eb = ca.mtimes(to_base, J_w[:, :k])[rows, :]
@@ -130,7 +125,7 @@ class _Quantities:
     def _reference(self, ref, gains, p, R, J_w, to_base, rows):
         p_d, R_d = ref[REF["p_d"]], ca.reshape(ref[REF["R_d"]], 3, 3)
         V_d, A_d = ref[REF["V_d"]], ref[REF["Vdot_d"]]
-        error = ca.vertcat(p_d - p, _vee_skew(ca.mtimes(R_d, R.T)))
+        error = ca.vertcat(p_d - p, vee_skew(ca.mtimes(R_d, R.T)))
         V_e = ca.mtimes(J_w, self.v)
         g = gain_slices(self.model)
         Vdot_r = A_d + gains[g["kd"]] * (V_d - V_e) + gains[g["kp"]] * error
@@ -215,6 +210,48 @@ def _self_motion_damping(Q, gains, tail):
     return [t - K_L * ui for t, ui in zip(tail, u)]
 
 
+def _sr_damping(Q, gains):
+    """``lambda^2`` of the SR law's damped inverse, in the units of ``B B^T``: zero while the
+    reaction margin is above ``sr_eps``, rising smoothly (C^1) to ``(sr_lambda |H_bm|_F)^2`` where
+    it vanishes: ``(sr_lambda |H_bm|_F)^2 (1 - (margin / sr_eps)^2)^2`` below ``sr_eps``."""
+    g = gain_slices(Q.model)
+    eps, lam = gains[g["sr_eps"]], gains[g["sr_lambda"]]
+    x = Q.margin / ca.fmax(eps, 1e-300)
+    shape = ca.if_else(x < 1, (1 - x * x) ** 2, 0)
+    norm2 = ca.sumsqr(Q.H_bm)
+    return lam * lam * norm2 * shape
+
+
+def _sr_tail(Q, gains):
+    """Null-space coordinates of the switching-free law (ours, docs/design.md):
+    ``z = B^# w - K_L Q_2^T qdot``, the minimiser of ``|B (z - z_L) - w|^2 + lambda^2 |z - z_L|^2``
+    with ``z_L = -K_L Q_2^T qdot`` (the self-motion damping, on the whole self-motion), ``B = H_bm Q_2``,
+    the damped inverse ``B^# = (B^T B + lambda^2 I)^-1 B^T`` (:func:`_sr_damping`,
+    :func:`codegen.derive.linalg.damped_least_squares`) and ``w = K_vs v_b - h Hdot_bm qdot`` with
+    ``h = sr_h`` (0 by default: the velocity-product term of eq. 21 left out)."""
+    g = gain_slices(Q.model)
+    u = ca.vertcat(*Q.J_solver.rotated(Q.qdot.T)[0][Q.J_solver.m:])  # Q_2^T qdot
+    w = gains[g["kvs"]] * Q.v_b - gains[g["sr_h"]] * Q.Hbmdot_qdot
+    reaction, = damped_least_squares(Q.B, _sr_damping(Q, gains), [w])
+    z = reaction - gains[g["kl"]] * u
+    return [z[i] for i in range(z.size1())]
+
+
+def _sr_projected(Q, gains):
+    """:func:`_sr_tail`'s term with the projector written out: ``Q_2 z`` =
+    ``(H_bm P_Je)^T (H_bm P_Je H_bm^T + lambda^2 I)^-1 w - K_L P_Je qdot`` (``Q_2 B^T = (H_bm
+    P_Je)^T``, ``B B^T = H_bm P_Je H_bm^T``), from the normal equations: the ``extra`` of an
+    :class:`_Affine`."""
+    g = gain_slices(Q.model)
+    solve = Q.J_solver.solve
+    w = gains[g["kvs"]] * Q.v_b - gains[g["sr_h"]] * Q.Hbmdot_qdot
+    PHt = Q.H_bm.T - solve(ca.mtimes(Q.J_e, Q.H_bm.T))
+    k = Q.model.k
+    normal = ca.mtimes(Q.H_bm, PHt) + _sr_damping(Q, gains) * ca.SX.eye(k)
+    damping = -gains[g["kl"]] * (Q.qdot - solve(ca.mtimes(Q.J_e, Q.qdot)))
+    return ca.mtimes(PHt, solve_square(normal, w)) + damping
+
+
 def _qddot_r(Q, mode, syms):
     """Commanded joint acceleration of one mode, as an :class:`_Affine` of ``Vdot_b``."""
     model, k, gains = Q.model, Q.model.k, syms["gains"]
@@ -234,6 +271,10 @@ def _qddot_r(Q, mode, syms):
             return _Affine(Q.J_solver, rhs0, E, extra=_projected_terms(Q, gains, w))
         tail, extra = _nullspace_term(Q, w)
         return _Affine(Q.J_solver, rhs0, E, _self_motion_damping(Q, gains, tail), extra)
+    if mode == "sr":
+        if not Q.factored:
+            return _Affine(Q.J_solver, rhs0, E, extra=_sr_projected(Q, gains))
+        return _Affine(Q.J_solver, rhs0, E, _sr_tail(Q, gains))
     return _Affine(Q.J_solver, rhs0, E)
 
 
@@ -297,7 +338,7 @@ def _torque(Q, pf, qddot_r, vdot_b, form):
 
 
 def derive_control(model, pin_functions, derivation=PROJECT):
-    """The three control laws of a model.
+    """The control laws of a model, one per mode of the contract.
 
     Parameters
     ----------
@@ -310,7 +351,8 @@ def derive_control(model, pin_functions, derivation=PROJECT):
     Returns
     -------
     dict of str to casadi.Function
-        ``ctrl_vs``, ``ctrl_vs_off``, ``ctrl_mc``, each named ``<model>_ctrl_<mode>``
+        ``ctrl_<mode>`` for every mode of :data:`codegen.contract.MODES`, each named
+        ``<model>_ctrl_<mode>``
         (:meth:`Derivation.function_name`).
     """
     syms = {name: ca.SX.sym(name, size) for name, size in input_layout(model)}

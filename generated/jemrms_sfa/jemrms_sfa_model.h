@@ -6,7 +6,7 @@
 #include "jemrms_sfa.h" /* CasADi's prototypes of the functions below */
 
 #define FBM_INPUT_HASH "sha256:cd14de6071e35e9fcc6bdbbb35bd8e292c5d32cb890197d1ff0135ec1a3794ba" /* the model file, the URDF, the tool versions */
-#define FBM_CODE_DIGEST "sha256:59fcc4d94252ecea6b12a5d3205debae9f7811bc8174d27b42ea76506e1e6c0b" /* jemrms_sfa.c and jemrms_sfa.h */
+#define FBM_CODE_DIGEST "sha256:87c5dd5c5b75ace489ea565ca153739e3cdb075f1f4872ebb925bcfac94f4308" /* jemrms_sfa.c and jemrms_sfa.h */
 
 #define JEMRMS_SFA_NQ 12 /* generalised coordinates q_all = [q_b; q_m] */
 #define JEMRMS_SFA_NV 12 /* generalised velocities v_all */
@@ -90,6 +90,10 @@
 #define JEMRMS_SFA_CTRL_MC_SZ_RES 6
 #define JEMRMS_SFA_CTRL_MC_SZ_IW 0
 #define JEMRMS_SFA_CTRL_MC_SZ_W 0
+#define JEMRMS_SFA_CTRL_SR_SZ_ARG 6
+#define JEMRMS_SFA_CTRL_SR_SZ_RES 6
+#define JEMRMS_SFA_CTRL_SR_SZ_IW 0
+#define JEMRMS_SFA_CTRL_SR_SZ_W 0
 
 #define JEMRMS_SFA_SZ_ARG 6 /* the largest over all functions */
 #define JEMRMS_SFA_SZ_RES 6 /* the largest over all functions */
@@ -118,22 +122,25 @@
 #define FBM_GAIN_KVS 12 /* 3 entries */
 #define FBM_GAIN_KMC 15 /* 2 entries */
 #define FBM_GAIN_KL 17 /* 1 entries */
+#define FBM_GAIN_SR_EPS 18 /* 1 entries */
+#define FBM_GAIN_SR_LAMBDA 19 /* 1 entries */
+#define FBM_GAIN_SR_H 20 /* 1 entries */
 #define FBM_REF_P_D 0 /* 3 entries */
 #define FBM_REF_R_D 3 /* 9 entries */
 #define FBM_REF_V_D 12 /* 6 entries */
 #define FBM_REF_VDOT_D 18 /* 6 entries */
-#define FBM_NGAIN 18
+#define FBM_NGAIN 21
 #define FBM_NREF 24
 #define FBM_LAW_N_IN 6
 #define FBM_LAW_IN_Q_ALL 0 /* size 12 */
 #define FBM_LAW_IN_V_ALL 1 /* size 12 */
 #define FBM_LAW_IN_REF 2 /* size 24 */
 #define FBM_LAW_IN_MOM_HOLD 3 /* size 2 */
-#define FBM_LAW_IN_GAINS 4 /* size 18 */
+#define FBM_LAW_IN_GAINS 4 /* size 21 */
 #define FBM_LAW_IN_VDOT_B_MEAS 5 /* size 3 */
-#define FBM_LAW_IN_SIZES {12, 12, 24, 2, 18, 3}
-#define FBM_LAW_IN_OFFSETS {0, 12, 24, 48, 50, 68}
-#define FBM_LAW_IN_TOTAL 71
+#define FBM_LAW_IN_SIZES {12, 12, 24, 2, 21, 3}
+#define FBM_LAW_IN_OFFSETS {0, 12, 24, 48, 50, 71}
+#define FBM_LAW_IN_TOTAL 74
 #define FBM_LAW_N_OUT 6
 #define FBM_LAW_OUT_TAU 0 /* size 9 */
 #define FBM_LAW_OUT_QDDOT_R 1 /* size 9 */
@@ -147,9 +154,18 @@
 #define FBM_MODE_VS 0
 #define FBM_MODE_VS_OFF 1
 #define FBM_MODE_MC 2
-#define FBM_N_MODES 3
-#define FBM_DAMPING_NEVER 0
-#define FBM_DAMPING_AFTER_EXIT 1
-#define FBM_DAMPING_ALWAYS 2
+#define FBM_MODE_SR 3
+#define FBM_N_MODES 4
+/* X(mode, law term, name) for every mode, in order */
+#define FBM_MODES(X) X(VS, ctrl_vs, "vs") X(VS_OFF, ctrl_vs_off, "vs_off") X(MC, ctrl_mc, "mc") X(SR, ctrl_sr, "sr")
+/* X(name, value, text) for every status of the runtime */
+#define FBM_STATUSES(X) X(OK, 0, "ok") X(SATURATED, 1, "saturated") X(ERR_NULL, 16, "null pointer argument") X(ERR_NOT_INITIALISED, 17, "not initialised") X(ERR_ALREADY_INITIALISED, 18, "already initialised") X(ERR_PARAMS, 19, "invalid parameter table") X(ERR_WORK, 20, "work memory too small") X(ERR_SPARSITY, 21, "generated output not dense") X(ERR_INPUT, 22, "invalid input") X(ERR_OUTPUT, 23, "non-finite law output") X(ERR_LAYOUT, 24, "law interface differs from the generated header")
+#define FBM_STATUS_ERROR_FIRST 16
+/* X(name, text) for every choice of damping, numbered from 0 */
+#define FBM_DAMPING(X) X(NEVER, "never") X(AFTER_EXIT, "after_exit") X(ALWAYS, "always")
+/* X(name, text) for every choice of enter, numbered from 0 */
+#define FBM_ENTER(X) X(NEVER, "never") X(BASE_ACCEL, "base_accel") X(DET_BELOW, "det_below") X(TIME, "time") X(MARGIN_BELOW, "margin_below")
+/* X(name, text) for every choice of exit, numbered from 0 */
+#define FBM_EXIT(X) X(NEVER, "never") X(DET_ABOVE, "det_above") X(TIME, "time") X(MARGIN_ABOVE, "margin_above")
 
 #endif /* JEMRMS_SFA_MODEL_H */
