@@ -14,16 +14,18 @@
 // - crba in the WORLD convention (M, Ag) and nonLinearEffects (nle);
 // - one Householder QR J_e^T = Q [R; 0], applied to H_bm^T and qdot: H_bm Q = [C_1, B],
 //   det A = det R det B det Q, the reaction margin from B^-1, the VS null-space term
-//   Q_2 B^-1 w, the self-motion damping -K_L Q_2 (Q_2^T qdot), and the base row of eq. 1 in
-//   the QR's coordinates; MC extends the QR by the momentum rows (a QR of the k_mom columns
-//   left in the null space of the kept tip rows) and solves for qddot_r and its Jacobian in
-//   Vdot_b at once;
+//   Q_2 B^-1 w, the switching-free law's damped reaction (B^-1 w above its margin threshold,
+//   a QR of [B; lambda I] below it), the self-motion damping -K_L Q_2 (Q_2^T qdot), and the
+//   base row of eq. 1 in the QR's coordinates; MC extends the QR by the momentum rows (a QR
+//   of the k_mom columns left in the null space of the kept tip rows) and solves for qddot_r
+//   and its Jacobian in Vdot_b at once;
 // - the torque of eq. 17 from the rows of M.
 #define BENCH_AXIS_MODEL
 #include "pin_model.hpp"  // first: it sets Boost.Variant's get (see there)
 
 #include "expert.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <stdexcept>
@@ -256,15 +258,40 @@ struct Command {
     Vec<NB> vdot_b;
 };
 
-// VS and VS off in the QR's coordinates: qddot_r = Q [R^-T (rhs0 - J_eb Vdot_b); tail]
-Command task_law(bool vs, const Terms &T, const TaskFactors &F, const ArmMomentum &arm, const double *q,
+// The laws the baseline writes; every mode of the generated header names one (LAWS below).
+enum class Law { vs, vs_off, mc, sr };
+
+// The switching-free law's reaction in the null space of J_e, B^# w with the damped inverse
+// B^# = (B^T B + lambda^2 I)^-1 B^T: lambda^2 = (sr_lambda |H_bm|_F)^2 (1 - (margin / sr_eps)^2)^2
+// below sr_eps, zero above it (then B^+ w, the inverse the factorisation already has); damped,
+// the least-squares solution of [B; lambda I] z = [w; 0] by a Householder QR (no normal
+// equations), w = K_vs v_b - sr_h (d/dt H_bm) qdot.
+Vec<NN> sr_reaction(const Terms &T, const TaskFactors &F, const ArmMomentum &arm, const double *v,
+                    const double *gains)
+{
+    const Eigen::Map<const Vec<NB>> Kvs(gains + FBM_GAIN_KVS);
+    const Vec<NB> w = Kvs.cwiseProduct(ConstMap(v).head<NB>()) - gains[FBM_GAIN_SR_H] * coupling_rate(arm);
+    const double x = F.margin / std::max(gains[FBM_GAIN_SR_EPS], 1e-300);
+    if (!(x < 1.0)) return F.B_pinv * w;
+    const double lam = gains[FBM_GAIN_SR_LAMBDA] * T.H_bm().norm() * (1.0 - x * x);
+    Mat<NB + NN, NN> stacked;
+    stacked << F.B, lam * Mat<NN, NN>::Identity();
+    Vec<NB + NN> rhs;
+    rhs << w, Vec<NN>::Zero();
+    return Eigen::HouseholderQR<Mat<NB + NN, NN>>(stacked).solve(rhs);
+}
+
+// VS, VS off and SR in the QR's coordinates: qddot_r = Q [R^-T (rhs0 - J_eb Vdot_b); tail]
+Command task_law(Law law, const Terms &T, const TaskFactors &F, const ArmMomentum &arm, const double *q,
                  const double *v, const double *gains, const double *vdot_b_meas)
 {
     Vec<NN> tail = Vec<NN>::Zero();
-    if (vs) {
+    if (law == Law::vs) {
         const Eigen::Map<const Vec<NB>> Kvs(gains + FBM_GAIN_KVS);
         const Vec<NB> w = Kvs.cwiseProduct(ConstMap(v).head<NB>()) - coupling_rate(arm);
         tail = F.B_pinv * w - gains[FBM_GAIN_KL] * F.qdot_null;
+    } else if (law == Law::sr) {
+        tail = sr_reaction(T, F, arm, v, gains) - gains[FBM_GAIN_KL] * F.qdot_null;
     }
     const Vec<NT> y0 = F.r_transpose_solve(T.rhs0);
     const Mat<NT, NB> Y = F.r_transpose_solve(T.J_eb);
@@ -352,6 +379,14 @@ Command mc_law(const Terms &T, const TaskFactors &F, const Momentum &mom, const 
     return c;
 }
 
+// The law of every mode of the generated header, in mode order (FBM_MODES: codegen/contract.py):
+// a mode added to the contract without a law here does not compile (expert_<term> undeclared).
+constexpr Law expert_ctrl_vs = Law::vs, expert_ctrl_vs_off = Law::vs_off, expert_ctrl_mc = Law::mc,
+              expert_ctrl_sr = Law::sr;
+#define EXPERT_LAW(mode, term, name) expert_##term,
+constexpr Law LAWS[FBM_N_MODES] = {FBM_MODES(EXPERT_LAW)};
+#undef EXPERT_LAW
+
 template <int N>
 void put(double *out, int block, const Vec<N> &x)
 {
@@ -421,8 +456,9 @@ std::string describe()
            "nonLinearEffects, getFrameJacobian and getFrameJacobianTimeVariation (LOCAL_WORLD_ALIGNED), "
            "(d/dt H_bm) qdot and the subtree momentum by an O(n) pass over the bodies, one fixed-size Householder "
            "QR of J_e^T for the minimum-norm solves, det A, the reaction margin and the null-space term, extended "
-           "by the momentum rows for MC; revolute joints about negative axes as RX/RY/RZ on a six-type joint "
-           "collection; header-only, compiled with the build's flags";
+           "by the momentum rows for MC; SR's damped reaction by a QR of [B; lambda I] where it is damped; "
+           "revolute joints about negative axes as RX/RY/RZ on a six-type joint collection; header-only, "
+           "compiled with the build's flags";
 }
 
 void fd(const double *q, const double *v, const double *tau, double *vdot)
@@ -443,16 +479,17 @@ void rk4(double *q, double *v, const double *tau, double dt)
 void ctrl(int mode, const double *q, const double *v, const double *ref, const double *mom_hold,
           const double *gains, const double *vdot_b_meas, double *out)
 {
+    const Law law = LAWS[mode];
     Terms T;
     ArmMomentum arm;
-    const bool rates = mode != FBM_MODE_VS_OFF;  // VS and MC need (d/dt H_bm) qdot or (d/dt H_mom) qdot
+    const bool rates = law != Law::vs_off;  // VS, SR and MC need (d/dt H_bm) qdot or (d/dt H_mom) qdot
     compute_terms(q, v, ref, gains, rates, T, arm);
     const Vec<NA> qdot = ConstMap(v).tail<NA>();
     TaskFactors F;
     factor_task(T, qdot, F);
     const Momentum mom = mc_momentum(T, rates ? &arm : nullptr);
-    const Command c = mode == FBM_MODE_MC ? mc_law(T, F, mom, q, v, mom_hold, gains, vdot_b_meas)
-                                          : task_law(mode == FBM_MODE_VS, T, F, arm, q, v, gains, vdot_b_meas);
+    const Command c = law == Law::mc ? mc_law(T, F, mom, q, v, mom_hold, gains, vdot_b_meas)
+                                     : task_law(law, T, F, arm, q, v, gains, vdot_b_meas);
     Vec<NV> acc;
     acc << c.vdot_b, c.qddot_r;
     const Vec<NA> tau = T.M.bottomRows<NA>() * acc + T.nle.tail<NA>() + S->Dm.cwiseProduct(qdot);

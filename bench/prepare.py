@@ -36,7 +36,8 @@ def _conditions(ref, q):
 
 
 def control_inputs(model, count, seed=7, max_condition=(1e3, 1e4, 1e5)):
-    """``count`` random inputs of the laws (as in the tests), away from the dynamic singularity:
+    """``count`` random inputs of the laws (as in the tests: the switching-free law's reaction
+    damped in the states whose margin is below the drawn ``sr_eps``), away from the dynamic singularity:
     the condition numbers of J_e, H_bm P H_bm^T and A_mc below ``max_condition`` (A itself mixes
     units, about 1e5 for jemrms_sfa anywhere, and is not inverted by the laws).
 
@@ -67,7 +68,8 @@ def control_inputs(model, count, seed=7, max_condition=(1e3, 1e4, 1e5)):
             "mom_hold": rng.normal(0, 0.1, sizes["mom_hold"]),
             "gains": pack_gains(model, kp=rng.uniform(1e2, 2e4, 6), kd=rng.uniform(10, 200, 6),
                                 kvs=rng.uniform(0, 20, k), kmc=rng.uniform(10, 200, sizes["mom_hold"]),
-                                kl=rng.uniform(0.5, 5)),
+                                kl=rng.uniform(0.5, 5), sr_eps=10 ** rng.uniform(-4, 0),
+                                sr_lambda=10 ** rng.uniform(-4, 0), sr_h=rng.uniform(0, 1)),
             "vdot_b_meas": rng.normal(0, 0.1, k),
             "tau": rng.normal(0.0, 1.0, n),
         })
