@@ -34,8 +34,13 @@ casadi_int g_iw[IW];
 casadi_real g_w[W];
 
 const Fn GEN_FD = FN(fd), PLAIN_FD = FN(plain_fd);
-const Fn GEN_CTRL[FBM_N_MODES] = {FN(ctrl_vs), FN(ctrl_vs_off), FN(ctrl_mc)};
-const Fn PLAIN_CTRL[FBM_N_MODES] = {FN(plain_ctrl_vs), FN(plain_ctrl_vs_off), FN(plain_ctrl_mc)};
+// the law of every mode of the generated header, in mode order (FBM_MODES: codegen/contract.py)
+#define GEN_LAW(mode, term, name) FN(term),
+#define PLAIN_LAW(mode, term, name) FN(plain_##term),
+const Fn GEN_CTRL[FBM_N_MODES] = {FBM_MODES(GEN_LAW)};
+const Fn PLAIN_CTRL[FBM_N_MODES] = {FBM_MODES(PLAIN_LAW)};
+#undef GEN_LAW
+#undef PLAIN_LAW
 
 void call(const Fn &f)
 {

@@ -65,7 +65,10 @@ constexpr int NV = FBM_NV, NB = FBM_NB, NA = FBM_NA, NM = FBM_NMOM, NG = FBM_NGA
 constexpr int NREF = FBM_NREF;
 constexpr int NOUT = FBM_LAW_OUT_TOTAL;
 const int OUT_SIZES[FBM_LAW_N_OUT] = FBM_LAW_OUT_SIZES, OUT_OFFSETS[FBM_LAW_N_OUT] = FBM_LAW_OUT_OFFSETS;
-const char *MODE_NAMES[FBM_N_MODES] = {"vs", "vs_off", "mc"};
+// the modes of the generated header, in mode order (FBM_MODES: codegen/contract.py)
+#define BENCH_MODE_NAME(mode, term, name) name,
+const char *MODE_NAMES[FBM_N_MODES] = {FBM_MODES(BENCH_MODE_NAME)};
+#undef BENCH_MODE_NAME
 const Column *COLUMNS[3] = {&bench::GENERATED, &bench::PLAIN, &bench::EXPERT};
 
 struct Options {
@@ -136,7 +139,7 @@ std::array<double, 2 * NV> step_change(const Stepper &step, const State &s)
 
 plant_limits_t g_no_limits = {1e300, 1e300};
 double g_dt = 0.0;
-bench::vm::Handle *g_vm[FBM_N_MODES] = {nullptr, nullptr, nullptr};
+bench::vm::Handle *g_vm[FBM_N_MODES] = {};
 
 Stepper rk4_of(const Column &c)
 {

@@ -24,12 +24,12 @@ from codegen.derive.symbolic import derive
 from codegen.emit.generate import CODEGEN_OPTIONS
 from codegen.model import load_model
 
-#: What the plain column times: the dynamics and the three laws.
+#: What the plain column times: the dynamics and the law of every mode.
 TERMS = ("fd",)
 
 
 def plain_functions(model):
-    """``fd`` and the three laws of ``model``, derived with :data:`PLAIN`."""
+    """``fd`` and the law of every mode of ``model``, derived with :data:`PLAIN`."""
     pf = pinocchio_functions(model, snap_roundoff=PLAIN.snap_roundoff)
     terms = derive(model, pf, PLAIN)
     return {**{t: terms[t] for t in TERMS}, **derive_control(model, pf, PLAIN)}

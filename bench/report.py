@@ -12,11 +12,8 @@ import sys
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
-FUNCTIONS = ("fd", "rk4", "ctrl_vs", "ctrl_vs_off", "ctrl_mc")
-CONTROL = ("ctrl_vs", "ctrl_vs_off", "ctrl_mc")
 COLUMNS = ("generated", "plain", "expert")
-LABELS = {"fd": "fd", "rk4": "RK4 step", "ctrl_vs": "control, VS", "ctrl_vs_off": "control, VS off",
-          "ctrl_mc": "control, MC"}
+LABELS = {"fd": "fd", "rk4": "RK4 step"}
 KEY_TEXT = {
     "ctrl_speedup_vs_expert_same_flags": "control step vs the expert baseline (worst mode)",
     "fd_speedup_vs_expert_same_flags": "fd vs the expert baseline",
@@ -25,6 +22,20 @@ KEY_TEXT = {
     "cold_tick_speedup_vs_expert": "cold-cache control tick vs the expert's (worst mode)",
     "realtime_factor_generic": "closed loop, times real time at 1 ms, generic build",
 }
+
+
+def _functions(r):
+    """The functions of a model's tables: fd, the RK4 step and the law of every mode the harness
+    timed (``laws``, in mode order)."""
+    return ("fd", "rk4", *r["laws"])
+
+
+def _label(f):
+    """``control, VS off`` for ``ctrl_vs_off``."""
+    if f in LABELS:
+        return LABELS[f]
+    first, *rest = f.removeprefix("ctrl_").split("_")
+    return "control, " + " ".join([first.upper(), *rest])
 
 
 def _fmt(x, digits=3):
@@ -124,8 +135,8 @@ def _hot_table(w, r):
     for b in r["builds"]:
         header += [f"{b}: generated", "plain", "expert", "vs plain", "vs expert"]
     rows = []
-    for f in FUNCTIONS:
-        row = [LABELS[f]]
+    for f in _functions(r):
+        row = [_label(f)]
         for s in r["builds"].values():
             row += [_ns(s["hot"][f][c]["p50_ns"]) for c in COLUMNS]
             row += [_fmt(s["vs_plain"][f]), _fmt(s["vs_expert"][f])]
@@ -137,9 +148,9 @@ def _tail_table(w, r, part, ratios=None):
     """p50 / p99 / max per column; with ``ratios`` (a summary's keys for plain and expert), the
     per-process ratios of p50 too."""
     rows = []
-    for f in FUNCTIONS:
+    for f in _functions(r):
         for b, s in r["builds"].items():
-            row = [LABELS[f], b, *[_tails(s[part][f][c]) for c in COLUMNS]]
+            row = [_label(f), b, *[_tails(s[part][f][c]) for c in COLUMNS]]
             rows.append(row + ([_fmt(s[key][f]) for key in ratios] if ratios else []))
     w.table(["function", "build", *COLUMNS, *(["vs plain", "vs expert"] if ratios else [])], rows)
 
@@ -169,7 +180,7 @@ def _model(w, name, r):
     w("Other references, the generated C against: CasADi's virtual machine on the same SX laws and the "
       "Python reference (the worst mode), MuJoCo's RK4 step on the same URDF:", "")
     w.table(["build", "vs CasADi VM", "vs Python", "RK4 vs MuJoCo"], rows)
-    rows = [[LABELS[f], f"{o['generated']:,}", f"{o['plain']:,}", _fmt(o["plain"] / o["generated"]),
+    rows = [[_label(f), f"{o['generated']:,}", f"{o['plain']:,}", _fmt(o["plain"] / o["generated"]),
              *[f"{s['ops_per_cycle'][f]:.2f}" for s in r["builds"].values()]] for f, o in r["ops"].items()]
     w("Operations (CasADi's instruction count, inputs, outputs and constants included) and operations per "
       "cycle of the generated C at the measured clock:", "")
@@ -242,7 +253,8 @@ def _method(w, result):
       "a p99 is the median over the processes, a maximum the largest.",
       "- **Inputs.** Random states as in the tests (base deflections within 0.05, arm anywhere), away from "
       "the dynamic singularity: condition numbers of `J_e`, `H_bm P H_bm^T` and `A_mc` below 1e3, 1e4 "
-      "and 1e5.",
+      "and 1e5; the gains drawn as in the tests, the switching-free law's `sr_eps` and `sr_lambda` "
+      "between 1e-4 and 1 (its reaction is damped in the states whose margin is below `sr_eps`).",
       "- **No allocation.** The harness counts `malloc`; no timed call allocates (checked by "
       "`tests/test_bench.py`).",
       "- **Clock.** 64 times 64 dependent register-register `add`s, one cycle each, timed like the "
@@ -259,7 +271,8 @@ def _columns(w, result):
       "- **plain**: the same Pinocchio algorithms on SX through the same bridge, without this "
       "project's additions (`codegen/derive/options.py`, `PLAIN`: no node merging, the URDF's numbers "
       "as parsed, the laws' equations as written: det A from its own QR, the null-space term from the "
-      "projector and normal equations, `Vdot_b` from the Jacobian of `qddot_r`, `(d/dt H_bm) qdot` by "
+      "projector and normal equations (the switching-free law's damped inverse too), `Vdot_b` from the "
+      "Jacobian of `qddot_r`, `(d/dt H_bm) qdot` by "
       "AD of `H_bm qdot`, eq. 17 from the CRBA's blocks), CasADi's own CSE, and CasADi's C as it writes "
       "it (`bench/plain.py`).",
       f"- **expert**: Pinocchio compiled header-only with the build's flags (`bench/expert.cpp`): "

@@ -44,9 +44,9 @@ from codegen.reference.controller import ReferenceController  # noqa: E402
 
 MODELS = ("planar3", "jemrms_sfa")
 BUILDS = ("generic", "tuned")
-#: The functions of the tables, each in the three columns.
-FUNCTIONS = ("fd", "rk4", "ctrl_vs", "ctrl_vs_off", "ctrl_mc")
-CONTROL = tuple(f"ctrl_{m}" for m in MODES)
+#: The functions of the tables besides the control laws, each in the three columns; the laws
+#: are the harness's, one per mode of the generated header (:func:`harness_laws`).
+DYNAMICS = ("fd", "rk4")
 COLUMNS = ("generated", "plain", "expert")
 #: The harness's clock member: 4096 dependent adds, one cycle each.
 CLOCK_CYCLES = 4096.0
@@ -120,13 +120,25 @@ def pin_cpu(args):
 
 
 # ---- one harness process ---------------------------------------------------------------------
-def op_counts(name, build_dir):
+def harness_laws(h):
+    """The control laws a harness process timed, in mode order: one per mode of the generated
+    header it was compiled against (FBM_MODES). They must be the modes of codegen/contract.py,
+    which the Python reference runs: a harness built from other generated code is refused."""
+    laws = list(h["ctrl_outputs"])
+    expected = [f"ctrl_{m}" for m in MODES]
+    if laws != expected:
+        raise SystemExit(f"the harness of {h['model']} times {laws}, the contract's modes are {expected}: "
+                         "run `make bench-build`")
+    return laws
+
+
+def op_counts(name, build_dir, laws):
     """CasADi's instruction counts (inputs, outputs and constants included) of each timed
     function, generated (the manifest) and plain (bench/plain.py's record)."""
     manifest = json.loads((REPO / "generated" / name / "manifest.json").read_text())
     generated = {f["name"][len(name) + 1:]: f["n_instructions"] for f in manifest["functions"]}
     plain = json.loads((build_dir / name / "plain" / f"{name}_plain.json").read_text())["n_instructions"]
-    return {f: {"generated": generated[f], "plain": plain[f]} for f in ("fd",) + CONTROL}
+    return {f: {"generated": generated[f], "plain": plain[f]} for f in ("fd", *laws)}
 
 
 def run_harness(exe, config, out_json, args, cpu):
@@ -146,6 +158,8 @@ def run_harness(exe, config, out_json, args, cpu):
 def summarise(h, py_ns, ops):
     """Ratios and figures of one harness process (medians of per-call times)."""
     hot, cold = h["hot"], h["cold"]
+    laws = harness_laws(h)
+    functions = (*DYNAMICS, *laws)
     p50 = {g: {m: v["p50_ns"] for m, v in ms.items()} for g, ms in hot.items()}
     clock_hz = CLOCK_CYCLES / p50["clock"]["dependent_adds_4096"] * 1e9
 
@@ -153,12 +167,12 @@ def summarise(h, py_ns, ops):
         return times[group][slow]["p50_ns"] / times[group]["generated"]["p50_ns"]
 
     out = {
-        "vs_expert": {f: ratio(hot, f, "expert") for f in FUNCTIONS},
-        "vs_plain": {f: ratio(hot, f, "plain") for f in FUNCTIONS},
-        "cold_vs_expert": {f: ratio(cold, f, "expert") for f in FUNCTIONS},
-        "cold_vs_plain": {f: ratio(cold, f, "plain") for f in FUNCTIONS},
-        "vs_casadi_vm": {f: ratio(hot, f, "casadi_vm") for f in CONTROL},
-        "vs_python": {f: py_ns[f] / p50[f]["generated"] for f in CONTROL},
+        "vs_expert": {f: ratio(hot, f, "expert") for f in functions},
+        "vs_plain": {f: ratio(hot, f, "plain") for f in functions},
+        "cold_vs_expert": {f: ratio(cold, f, "expert") for f in functions},
+        "cold_vs_plain": {f: ratio(cold, f, "plain") for f in functions},
+        "vs_casadi_vm": {f: ratio(hot, f, "casadi_vm") for f in laws},
+        "vs_python": {f: py_ns[f] / p50[f]["generated"] for f in laws},
         "vs_mujoco_rk4": ratio(hot, "rk4", "mujoco") if "mujoco" in hot["rk4"] else None,
         "realtime_factor": h["dt"] / (p50["closed_loop"]["generated"] * 1e-9),
         "clock_hz": clock_hz,
@@ -194,7 +208,7 @@ def time_python(model, inputs, rounds):
     outputs = {m: [np.concatenate([np.atleast_1d(call(m, s)[n]) for n in names]) for s in inputs] for m in MODES}
     samples = {m: [] for m in MODES}
     for r in range(rounds):
-        for mode in MODES[r % 3:] + MODES[:r % 3]:
+        for mode in MODES[r % len(MODES):] + MODES[:r % len(MODES)]:
             t0 = time.perf_counter()
             for s in inputs:
                 call(mode, s)
@@ -213,17 +227,18 @@ def rel_diff_outputs(a, e, sizes):
 
 
 # ---- the keys --------------------------------------------------------------------------------
-def model_keys(builds):
-    """The keys of out/bench.json for one model, per build where they have one."""
+def model_keys(builds, laws):
+    """The keys of out/bench.json for one model, per build where they have one (``laws``: the
+    control laws timed, every mode's)."""
     def per_build(f):
         return {b: f(s) for b, s in builds.items()}
 
     keys = {
-        "ctrl_speedup_vs_expert_same_flags": per_build(lambda s: min(s["vs_expert"][f] for f in CONTROL)),
+        "ctrl_speedup_vs_expert_same_flags": per_build(lambda s: min(s["vs_expert"][f] for f in laws)),
         "fd_speedup_vs_expert_same_flags": per_build(lambda s: s["vs_expert"]["fd"]),
         "rk4_speedup_vs_expert_same_flags": per_build(lambda s: s["vs_expert"]["rk4"]),
         "speedup_vs_plain_codegen": per_build(lambda s: min(s["vs_plain"].values())),
-        "cold_tick_speedup_vs_expert": per_build(lambda s: min(s["cold_vs_expert"][f] for f in CONTROL)),
+        "cold_tick_speedup_vs_expert": per_build(lambda s: min(s["cold_vs_expert"][f] for f in laws)),
         "realtime_factor": per_build(lambda s: s["realtime_factor"]),
     }
     keys["realtime_factor_generic"] = keys["realtime_factor"].get("generic")
@@ -318,7 +333,6 @@ def measure_setup():
 def bench_model(name, args, cpu, flags):
     folder = (args.work_dir / name) if args.work_dir else (args.build_dir / name / "inputs")
     config, model, inputs, scenario = prepare(name, folder, states=args.states)
-    ops = op_counts(name, args.build_dir)
     builds = [b for b in args.builds.split(",") if b]
     runs = {b: [] for b in builds}
     for p in range(args.processes):  # the builds' processes alternate in time
@@ -327,6 +341,9 @@ def bench_model(name, args, cpu, flags):
             if not exe.is_file():
                 raise SystemExit(f"{exe} is not built; run `make bench-build`")
             runs[b].append(run_harness(exe, config, folder / f"harness_{b}_{p}.json", args, cpu))
+    first = runs[builds[0]][0]
+    laws = harness_laws(first)
+    ops = op_counts(name, args.build_dir, laws)
     py_ns, py_outputs = time_python(model, inputs, args.rounds)
     sizes = [n for _, n in output_layout(model)]
     summaries, checks = {}, {}
@@ -343,12 +360,11 @@ def bench_model(name, args, cpu, flags):
         for h in hs:
             for k, val in h["checks"].items():
                 checks[f"{k} [{b}]"] = max(checks.get(f"{k} [{b}]", 0.0), val)
-    first = runs[builds[0]][0]
     for mode in MODES:
         gen = first["ctrl_outputs"][f"ctrl_{mode}"]
         checks[f"ctrl_{mode}_generated_vs_python"] = max(
             rel_diff_outputs(a, e, sizes) for a, e in zip(gen, py_outputs[mode]))
-    return {**model_keys(summaries), "builds": summaries, "ops": ops, "checks": checks,
+    return {**model_keys(summaries, laws), "laws": laws, "builds": summaries, "ops": ops, "checks": checks,
             "python_ns": py_ns, "loop_scenario": f"{name}/{LOOP_SCENARIO.get(name, 'sim_a')}",
             "expert_baseline": first["expert_baseline"], "mujoco": first["mujoco"], "states": len(inputs),
             "harness": {k: first[k] for k in ("rounds", "target_ms", "cold_ticks", "evicted_bytes",

@@ -15,6 +15,7 @@ import sys
 
 import pytest
 
+from codegen.contract import MODES
 from codegen.paths import REPO_ROOT
 from helpers import require_built
 
@@ -24,7 +25,9 @@ from report import render  # noqa: E402
 
 MODELS = ("planar3", "jemrms_sfa")
 BUILDS = ("generic", "tuned")
-FUNCTIONS = ("fd", "rk4", "ctrl_vs", "ctrl_vs_off", "ctrl_mc")
+#: Every mode of the contract has its law timed (the harness takes them from the generated header).
+LAWS = tuple(f"ctrl_{m}" for m in MODES)
+FUNCTIONS = ("fd", "rk4", *LAWS)
 COLUMNS = ("generated", "plain", "expert")
 PER_BUILD_KEYS = ("ctrl_speedup_vs_expert_same_flags", "fd_speedup_vs_expert_same_flags",
                   "rk4_speedup_vs_expert_same_flags", "speedup_vs_plain_codegen", "cold_tick_speedup_vs_expert")
@@ -62,6 +65,7 @@ def test_json_has_every_key_per_model(bench_result):
             assert all(isinstance(v, float) and v > 0 for v in r[key].values()), f"{name}: {key} = {r[key]}"
         assert r["realtime_factor_generic"] > 0
         assert r["cpu"] == bench_result["machine"]["cpu"]
+        assert tuple(r["laws"]) == LAWS, f"{name}: {r['laws']}"
         assert set(r["builds"]) == set(BUILDS)
         for build in r["builds"].values():
             for f in FUNCTIONS:
@@ -78,12 +82,12 @@ def test_every_pair_computes_the_same_numbers(bench_result):
         checks = r["checks"]
         for b in BUILDS:
             assert f"rk4_step_generated_vs_runtime [{b}]" in checks
-            for f in ("fd", "rk4_step", "ctrl_vs", "ctrl_vs_off", "ctrl_mc"):
+            for f in ("fd", "rk4_step", *LAWS):
                 for other in ("plain", "expert"):
                     assert f"{f}_generated_vs_{other} [{b}]" in checks
-            for f in ("ctrl_vs", "ctrl_vs_off", "ctrl_mc"):
+            for f in LAWS:
                 assert f"{f}_generated_vs_casadi_vm [{b}]" in checks
-        for f in ("ctrl_vs", "ctrl_vs_off", "ctrl_mc"):
+        for f in LAWS:
             assert f"{f}_generated_vs_python" in checks
         for key, value in checks.items():
             assert value is not None and value <= TOLERANCE, f"{name}: {key} = {value}"
