@@ -238,7 +238,7 @@ def pipeline_cost(model_name, compile_flags):
     ``compile_flags``, the compiler first), and sizes."""
     src = REPO / "models" / model_name
     with tempfile.TemporaryDirectory() as tmp:
-        copy = Path(tmp) / "model"
+        copy = Path(tmp) / model_name  # the folder names the model (codegen/model.py)
         shutil.copytree(src, copy)
         toml = copy / "model.toml"
         text = toml.read_text()

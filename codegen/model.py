@@ -12,6 +12,7 @@ import pinocchio as pin
 
 from .errors import DimensionError, ModelError, ModelFileError, ParameterError, UnknownNameError
 from .paths import model_dir
+from .urdf_check import check_urdf
 
 #: Components of a twist, in the order of Pinocchio's motion vectors: linear, then angular.
 TWIST_COMPONENTS = ("x", "y", "z", "wx", "wy", "wz")
@@ -235,6 +236,7 @@ def load_model(path):
         _scaled(_vector(doc["posture"], "posture", "base", k), kinds[:k], unit),
         _scaled(_vector(doc["posture"], "posture", "arm", n), kinds[k:], unit),
     ])
+    _check_mass_matrix(pin_model, urdf, q_rest)
     direction = _vector(doc["path"], "path", "direction", 3)
     if np.linalg.norm(direction) == 0.0:
         raise ParameterError("[path].direction must be a non-zero vector, got [0, 0, 0]")
@@ -279,6 +281,9 @@ def _read_toml(model_file):
             return tomllib.load(f)
     except tomllib.TOMLDecodeError as e:
         raise ModelFileError(f"{model_file}: malformed TOML: {e}") from e
+    except UnicodeDecodeError as e:
+        raise ModelFileError(f"{model_file}: not UTF-8 text (byte {e.object[e.start]:#04x} at offset "
+                             f"{e.start}); a model file is TOML, which is UTF-8") from e
 
 
 def _where(section, key=None):
@@ -311,13 +316,19 @@ def _string(table, section, key):
     return value
 
 
-def _is_number(x):
-    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+def is_finite_number(x):
+    """Whether a TOML value is a finite number (an int too large for a double is not)."""
+    if isinstance(x, bool) or not isinstance(x, (int, float)):
+        return False
+    try:
+        return math.isfinite(x)
+    except OverflowError:
+        return False
 
 
 def _vector(table, section, key, length):
     value = table[key]
-    if not isinstance(value, list) or not all(_is_number(x) for x in value):
+    if not isinstance(value, list) or not all(is_finite_number(x) for x in value):
         raise ModelFileError(f"{_where(section, key)} must be a list of finite numbers, got {value!r}")
     if len(value) != length:
         raise DimensionError(
@@ -347,14 +358,14 @@ def _positive(table, section, key, length, strict):
 
 def _positive_scalar(table, section, key):
     value = table[key]
-    if not _is_number(value) or value <= 0.0:
+    if not is_finite_number(value) or value <= 0.0:
         raise ParameterError(f"{_where(section, key)} must be a positive number, got {value!r}")
     return float(value)
 
 
 def _angle_unit(doc):
     unit = doc.get("angle_unit", "rad")
-    if unit not in _ANGLE_UNITS:
+    if not isinstance(unit, str) or unit not in _ANGLE_UNITS:
         raise ModelFileError(f"angle_unit must be one of {sorted(_ANGLE_UNITS)}, got {unit!r}")
     return _ANGLE_UNITS[unit]
 
@@ -368,12 +379,20 @@ def _model_name(doc, model_file):
     if not name.isidentifier() or not name.islower():
         raise ModelFileError(
             f"name must be a lower-case C identifier (it prefixes every generated symbol), got {name!r}")
+    folder = model_file.parent.name
+    if name != folder:
+        # the folder names the model on the command line, the name its generated code and build:
+        # two that differ would run or overwrite another model's code
+        raise ModelFileError(
+            f"{model_file}: name = {name!r} but the model's folder is {folder!r}; they must agree "
+            f"(rename the folder or set name = {folder!r})")
     return name
 
 
 def _build_pin_model(urdf, gravity):
     if not urdf.is_file():
         raise ModelFileError(f"URDF not found: {urdf}")
+    check_urdf(urdf)
     try:
         model = pin.buildModelFromUrdf(str(urdf))
     except Exception as e:  # Pinocchio raises plain RuntimeError/ValueError on bad URDF
@@ -427,6 +446,23 @@ def _check_inertias(model, urdf):
                 "matrix that is not positive semi-definite")
 
 
+def _check_mass_matrix(model, urdf, q_rest):
+    """The joint-space mass matrix at the rest posture must be positive definite: otherwise a
+    joint moves no inertia (a zero axis, a massless chain) and the forward dynamics divides by
+    zero."""
+    M = pin.crba(model, model.createData(), q_rest)
+    M = np.triu(M) + np.triu(M, 1).T
+    if not np.isfinite(M).all():
+        raise ParameterError(f"{urdf.name}: the mass matrix at the rest posture is not finite")
+    w, vectors = np.linalg.eigh(M)
+    if not w[0] > 1e-12 * max(w[-1], 0.0):
+        joint = model.names[1 + int(np.argmax(np.abs(vectors[:, 0])))]
+        raise ParameterError(
+            f"{urdf.name}: the mass matrix at the rest posture is singular (smallest eigenvalue "
+            f"{w[0]:.3g}, largest {w[-1]:.3g}), mostly along joint {joint!r}: it moves no mass or "
+            "inertia about its axis")
+
+
 def _task(ee, k, n):
     task = ee["task"]
     if not isinstance(task, list) or not task or not all(c in TWIST_COMPONENTS for c in task):
@@ -441,6 +477,10 @@ def _task(ee, k, n):
     return tuple(task)
 
 
+def _str_list(value):
+    return isinstance(value, list) and all(isinstance(x, str) for x in value)
+
+
 def _choice(table, key):
     value = table.get(key, ControlOptions.__dataclass_fields__[key].default)
     if value not in _CHOICES[key]:
@@ -451,11 +491,11 @@ def _choice(table, key):
 def _control(table, task, k, n):
     options = {key: _choice(table, key) for key in _CHOICES}
     mc_task = table.get("mc_task", list(task))
-    if not isinstance(mc_task, list) or not set(mc_task) <= set(task) or len(set(mc_task)) != len(mc_task):
+    if not _str_list(mc_task) or not set(mc_task) <= set(task) or len(set(mc_task)) != len(mc_task):
         raise ModelFileError(f"[control].mc_task must list distinct rows of the task {list(task)}, got {mc_task!r}")
     momentum = table.get("mc_momentum", "coupling")
     if momentum != "coupling":
-        if not isinstance(momentum, list) or not momentum or not set(momentum) <= {"x", "y", "z"} \
+        if not _str_list(momentum) or not momentum or not set(momentum) <= {"x", "y", "z"} \
                 or len(set(momentum)) != len(momentum):
             raise ModelFileError(
                 f"[control].mc_momentum must be 'coupling' or distinct rows of ['x', 'y', 'z'], got {momentum!r}")

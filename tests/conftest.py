@@ -34,7 +34,7 @@ def scenario_out(tmp_path_factory):
 def fixture_build(tmp_path_factory):
     """The fixture model written, generated and compiled in a temporary folder."""
     root = tmp_path_factory.mktemp(fixture_models.NAME)
-    model_file = fixture_models.write_fixture(root / "model")
+    model_file = fixture_models.write_fixture(root / fixture_models.NAME)
     folder = generate(model_file, destination=root / "generated")
     library = fixture_models.compile_shared(folder, root / "lib" / f"lib{fixture_models.NAME}.so")
     return model_file, folder, library

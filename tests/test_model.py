@@ -10,6 +10,7 @@ import pytest
 from codegen.errors import DimensionError, ModelError, ModelFileError, ParameterError, UnknownNameError
 from codegen.model import load_model
 from codegen.paths import model_dir
+from codegen.urdf_check import URDF_MAX_BYTES, URDF_MAX_LINKS
 
 
 def test_planar3_loads_with_the_paper_posture():
@@ -60,6 +61,14 @@ BAD_MODEL_FILES = [
     ('name = "planar3"', 'name = "Planar 3"', ModelFileError, "lower-case C identifier"),
     ('angle_unit = "deg"', 'angle_unit = "grad"', ModelFileError, "angle_unit must be one of"),
     ('urdf = "planar3.urdf"', 'urdf = "missing.urdf"', ModelFileError, "URDF not found"),
+    # wrongly typed values: a typed error, not a TypeError
+    ('angle_unit = "deg"', 'angle_unit = ["deg"]', ModelFileError, "angle_unit must be one of"),
+    ('mc_task = ["y"]', 'mc_task = [["y"]]', ModelFileError, r"\[control\].mc_task must list"),
+    ('mc_momentum = "coupling"', 'mc_momentum = [["x"]]', ModelFileError, r"\[control\].mc_momentum must be"),
+    ("stiffness = [300.0]", "stiffness = [1" + "0" * 400 + "]", ModelFileError, "must be a list of finite numbers"),
+    ("length = 0.5495", "length = 1" + "0" * 400, ParameterError, "must be a positive number"),
+    # the folder names the model: a copy that keeps the name would run or overwrite the original
+    ('name = "planar3"', 'name = "bad1"', ModelFileError, "name = 'bad1' but the model's folder is 'planar3'"),
 ]
 
 
@@ -75,7 +84,35 @@ BAD_URDFS = [
     ('<mass value="1.0"/>', '<mass value="-2.0"/>', ParameterError, "positive mass"),
     ('<joint name="joint2" type="revolute">', '<joint name="joint2" type="continuous">', ModelError,
      "only one-degree-of-freedom"),
-    ("</robot>", "", ModelFileError, "cannot build a Pinocchio model"),
+    ("</robot>", "", ModelFileError, "not well-formed XML: no element found: line"),
+    ('<parent link="link1"/>', '<parent link="no_such_link"/>', ModelFileError, "cannot build a Pinocchio model"),
+    # every number that enters the dynamics, checked as read (urdfdom would take these as 0)
+    ('izz="1.875e-3"', 'izz="nan"', ModelFileError, r"link 'link1' <inertial> <inertia izz='nan'>: expected a finite"),
+    ('<mass value="1.0"/>', '<mass value="nan"/>', ModelFileError, r"link 'link1' <inertial> <mass value='nan'>"),
+    ('<mass value="1.0"/>', '<mass value="inf"/>', ModelFileError, r"<mass value='inf'>: expected a finite"),
+    ('<mass value="1.0"/>', '<mass value="heavy"/>', ModelFileError, r"<mass value='heavy'>: expected a finite"),
+    ('<mass value="1.0"/>', '<mass value="1e999"/>', ModelFileError, r"<mass value='1e999'>: expected a finite"),
+    ('<mass value="1.0"/>', '<mass value="1_0"/>', ModelFileError, r"<mass value='1_0'>: expected a finite"),
+    ('<mass value="1.0"/>', '<mass/>', ModelFileError, r"link 'link1' <inertial> <mass> lacks the attribute 'value'"),
+    ('izz="1.875e-3"/>', '/>', ModelFileError, r"<inertia> lacks the attribute 'izz'"),
+    ('<origin xyz="0.06 0 0" rpy="0 0 0"/>', '<origin xyz="0.06 0" rpy="0 0 0"/>', ModelFileError,
+     r"link 'link1' <inertial> <origin xyz='0.06 0'>: expected 3 finite"),
+    ('<origin xyz="0.15 0 0" rpy="0 0 0"/>', '<origin xyz="0.15 0 0" rpy="0 nan 0"/>', ModelFileError,
+     r"joint 'joint2' <origin rpy='0 nan 0'>"),
+    # a zero axis moves nothing: a singular mass matrix
+    ('<axis xyz="0 0 1"/>', '<axis xyz="0 0 0"/>', ParameterError, r"joint 'joint1' <axis xyz='0 0 0'>: the axis must be a non-zero"),
+    ('<axis xyz="0 0 1"/>', '<axis xyz="0 0 z"/>', ModelFileError, r"joint 'joint1' <axis xyz='0 0 z'>"),
+    # inertias no rigid body has
+    ('ixx="1e-5" ixy="0" ixz="0" iyy="1.875e-3" iyz="0" izz="1.875e-3"',
+     'ixx="1e-5" ixy="0" ixz="0" iyy="1.875e-3" iyz="0" izz="4e-3"', ParameterError,
+     r"link 'link1' <inertial> <inertia>: the principal moments .* break the triangle inequality"),
+    ('ixx="1e-5" ixy="0" ixz="0" iyy="1.875e-3"', 'ixx="-1e-5" ixy="0" ixz="0" iyy="1.875e-3"', ParameterError,
+     r"link 'link1' <inertial> <inertia>: not positive definite"),
+    ('ixx="1e-5" ixy="0" ixz="0" iyy="1.875e-3"', 'ixx="1e-5" ixy="0.01" ixz="0" iyy="1.875e-3"', ParameterError,
+     "not positive definite"),
+    ('ixx="1e-5" ixy="0" ixz="0" iyy="1.875e-3" iyz="0" izz="1.875e-3"',
+     'ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"', ParameterError, "not positive definite"),
+    ('<robot name="planar3">', '<model name="planar3">', ModelFileError, "not well-formed XML"),
 ]
 
 
@@ -84,6 +121,114 @@ def test_bad_urdf_raises_a_typed_error(planar3_copy, old, new, error, message):
     _edit(planar3_copy / "planar3.urdf", old, new)
     with pytest.raises(error, match=message):
         load_model(planar3_copy)
+
+
+def test_urdf_with_a_massless_inertial_is_refused(planar3_copy):
+    _edit(planar3_copy / "planar3.urdf", '<mass value="1.0"/>', '<mass value="0"/>')
+    with pytest.raises(ParameterError, match=r"link 'link1' <inertial> <mass value='0'>: a link with an "
+                                             r"<inertial> needs a positive mass"):
+        load_model(planar3_copy)
+
+
+def test_a_plate_at_the_triangle_bound_is_accepted(planar3_copy):
+    # a thin plate has I_z = I_x + I_y exactly; written to six digits it may miss by rounding
+    _edit(planar3_copy / "planar3.urdf", 'ixx="1e-5" ixy="0" ixz="0" iyy="1.875e-3" iyz="0" izz="1.875e-3"',
+          'ixx="1.23457e-3" ixy="0" ixz="0" iyy="6.54321e-4" iyz="0" izz="1.88889e-3"')
+    assert load_model(planar3_copy).name == "planar3"
+
+
+def test_a_non_unit_axis_is_normalised_like_its_unit_one(planar3_copy):
+    # Pinocchio normalises the axis (only a zero axis is refused): the same mass matrix
+    q = load_model("planar3").q_rest
+    _edit(planar3_copy / "planar3.urdf", '<axis xyz="0 0 1"/>', '<axis xyz="0 0 2.5"/>')
+    import pinocchio as pin
+    m_scaled, m_unit = load_model(planar3_copy), load_model("planar3")
+    M = [pin.crba(m.pin_model, m.pin_model.createData(), q) for m in (m_scaled, m_unit)]
+    np.testing.assert_allclose(M[0], M[1], rtol=1e-15, atol=1e-18)
+
+
+def test_a_joint_that_moves_no_inertia_gives_a_singular_mass_matrix(planar3_copy):
+    # joint3 turns link3 about the z axis through link3's own centre of mass, which is a point
+    # mass in z (a needle along z): no inertia about the axis, nothing for the torque to move
+    _edit(planar3_copy / "planar3.urdf",
+          '<origin xyz="0.050772 0 0" rpy="0 0 0"/>\n      <mass value="0.3"/>\n      '
+          '<inertia ixx="1e-5" ixy="0" ixz="0" iyy="2.578e-4" iyz="0" izz="2.578e-4"/>',
+          '<origin xyz="0 0 0" rpy="0 0 0"/>\n      <mass value="0.3"/>\n      '
+          '<inertia ixx="1e-3" ixy="0" ixz="0" iyy="1e-3" iyz="0" izz="1e-30"/>')
+    with pytest.raises(ParameterError, match="mass matrix at the rest posture is singular .* joint 'joint3'"):
+        load_model(planar3_copy)
+
+
+def test_a_urdf_beyond_the_size_limit_is_refused_before_it_is_parsed(planar3_copy):
+    urdf = planar3_copy / "planar3.urdf"
+    text = urdf.read_text()
+    padding = "<!-- " + "x" * (URDF_MAX_BYTES - len(text)) + " -->\n"
+    urdf.write_text(text.replace("</robot>", padding + "</robot>"))
+    with pytest.raises(ModelFileError, match=f"a URDF may have at most {URDF_MAX_BYTES} bytes"):
+        load_model(planar3_copy)
+
+
+def test_a_urdf_with_too_many_links_is_refused(planar3_copy):
+    fixed = "".join(f'<joint name="f{i}" type="fixed"><parent link="tip"/><child link="x{i}"/></joint>'
+                    f'<link name="x{i}"/>' for i in range(URDF_MAX_LINKS))
+    shipped = (planar3_copy / "planar3.urdf").read_text().count("<link ")
+    _edit(planar3_copy / "planar3.urdf", "</robot>", fixed + "</robot>")
+    with pytest.raises(ModelFileError, match=f"planar3.urdf has {URDF_MAX_LINKS + shipped} links; at most "
+                                             f"{URDF_MAX_LINKS} are read"):
+        load_model(planar3_copy)
+
+
+@pytest.mark.parametrize("name", ["model.toml", "planar3.urdf"])
+def test_a_file_that_is_not_utf8_is_refused(planar3_copy, name):
+    path = planar3_copy / name
+    path.write_bytes(path.read_bytes().replace(b"planar3:", b"planar3\xff\xfe:", 1))
+    error = "not UTF-8 text" if name == "model.toml" else "not well-formed XML"
+    with pytest.raises(ModelFileError, match=error):
+        load_model(planar3_copy)
+
+
+WRONG_TYPES = ['["x"]', '[["x"]]', "{ a = 1 }", "true", '"text"', "1", "[]", "1" + "0" * 400, "nan"]
+
+
+def _values(doc, prefix=()):
+    for key, value in doc.items():
+        if isinstance(value, dict):
+            yield from _values(value, prefix + (key,))
+        else:
+            yield prefix + (key,)
+
+
+def test_every_key_with_every_wrong_type_gives_a_model_error(planar3_copy):
+    # a TOML value of the wrong type anywhere: a ModelError naming the problem, never a
+    # TypeError, OverflowError or KeyError
+    import tomllib
+    original = (planar3_copy / "model.toml").read_text()
+    accepted = set()
+    for path in _values(tomllib.loads(original)):
+        for wrong in WRONG_TYPES:
+            (planar3_copy / "model.toml").write_text(_replaced(original, path, wrong))
+            try:
+                load_model(planar3_copy)
+                accepted.add((".".join(path), wrong))
+            except ModelError:
+                pass
+    # the replacements that are valid values: a positive length, rows of the task, an axis
+    assert accepted == {("path.length", "1"), ("control.mc_task", '["x"]'), ("control.mc_task", "[]"),
+                        ("control.mc_momentum", '["x"]')}
+
+
+def _replaced(text, path, value):
+    """The model file with the entry ``path`` (section, key) set to the TOML ``value``."""
+    section, key = (("",) + path)[-2:]
+    lines, current = [], ""
+    for line in text.splitlines():
+        stripped = line.split("#")[0].strip()
+        if stripped.startswith("["):
+            current = stripped.strip("[]")
+        elif current == section and stripped.split("=")[0].strip() == key and "=" in stripped:
+            line = f"{key} = {value}"
+        lines.append(line)
+    return "\n".join(lines) + "\n"
 
 
 def test_missing_model_file_is_reported(tmp_path):
