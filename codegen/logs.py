@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -49,8 +50,8 @@ class Run:
 def load_run(ref, out_dir=OUT_DIR):
     """Read the log and metrics of scenario ``<model>/<name>``.
 
-    The JSON says what the CSV must be (its name, its size in bytes, its columns): a pair that
-    does not match (a CSV from another run, one cut short) is refused rather than read.
+    The JSON says what the CSV must be (its name, its size in bytes, its CRC-32, its columns): a
+    pair that does not match (a CSV from another run, one cut short) is refused rather than read.
 
     Raises
     ------
@@ -82,15 +83,25 @@ def load_run(ref, out_dir=OUT_DIR):
     return Run(ref=ref, columns=columns, metrics=metrics)
 
 
+def crc32_of(path):
+    """The CRC-32 of a file's bytes (zlib's, as the SIL writes it into the JSON)."""
+    crc = 0
+    with open(path, "rb") as f:
+        while block := f.read(1 << 20):
+            crc = zlib.crc32(block, crc)
+    return crc
+
+
 def _check_pair(csv, metrics, ref):
-    missing = [k for k in ("csv", "csv_bytes", "columns", "code_digest") if k not in metrics]
+    missing = [k for k in ("csv", "csv_bytes", "csv_crc32", "columns", "code_digest") if k not in metrics]
     if missing:
         raise LogError(f"{csv.with_suffix('.json')} lacks {missing[0]!r}: a log of an older runtime; "
                        f"run `fbm simulate {ref}` again")
     size = csv.stat().st_size
-    if metrics["csv"] != csv.name or metrics["csv_bytes"] != size:
+    if metrics["csv"] != csv.name or metrics["csv_bytes"] != size or metrics["csv_crc32"] != crc32_of(csv):
         raise LogError(f"{csv} ({size} bytes) is not the CSV its JSON describes ({metrics['csv']}, "
-                       f"{metrics['csv_bytes']} bytes): run `fbm simulate {ref}` again")
+                       f"{metrics['csv_bytes']} bytes, CRC-32 {metrics['csv_crc32']}): run "
+                       f"`fbm simulate {ref}` again")
 
 
 def stale_reason(run, manifest):

@@ -12,11 +12,21 @@ import numpy as np
 
 from .contract import MODES, SELF_MOTION_DAMPING, pack_gains
 from .errors import ModelFileError, ParameterError
-from .model import TWIST_COMPONENTS, load_model
-from .paths import model_dir
+from .model import TWIST_COMPONENTS, is_finite_number, load_model
+from .paths import model_dir, relative
 
 ENTER_TRIGGERS = ("never", "base_accel", "det_below", "time", "margin_below")
 EXIT_TRIGGERS = ("never", "det_above", "time", "margin_above")
+
+# The bounds the C parser also enforces (runtime_c/params.c and ctl_params.c, documented in
+# runtime_c/params.h); tests/test_limits.py feeds one table of cases to both.
+#: The control and integration step (s): below DT_MIN the time of a step loses its resolution and
+#: the run its meaning; above DT_MAX the laws are sampled too coarsely.
+DT_MIN, DT_MAX = 1e-6, 0.1
+#: The longest motion, and the longest rest after it (s).
+TIME_MAX = 1e4
+#: The most control steps of a run, ``(duration + rest) / dt``.
+MAX_STEPS = 10**8
 
 _SCHEMA = {
     "": {"description", "motion", "gains", "neighbourhood", "limits", "initial"},
@@ -71,14 +81,34 @@ def scenario_path(ref):
 
 
 def list_scenarios(model_name):
-    """Names ``<model>/<name>`` of the scenarios shipped with a model, sorted."""
+    """Names ``<model>/<name>`` of the scenarios shipped with a model, sorted.
+
+    Raises
+    ------
+    ScenarioError
+        There is no such model, or it has no scenario: a command given it would do nothing.
+    """
+    if not model_name or not model_dir(model_name).is_dir():
+        raise ScenarioError(f"no model {model_name!r} in {relative(model_dir(''))}/: expected a model "
+                            f"name or <model>/<scenario>")
     folder = model_dir(model_name) / "scenarios"
-    return sorted(f"{model_name}/{p.stem}" for p in folder.glob("*.toml"))
+    refs = sorted(f"{model_name}/{p.stem}" for p in folder.glob("*.toml"))
+    if not refs:
+        raise ScenarioError(f"model {model_name!r} has no scenario in {relative(folder)}/")
+    return refs
+
+
+def expand_refs(names):
+    """``<model>/<name>`` as given, ``<model>`` as every scenario of the model."""
+    refs = []
+    for name in names:
+        refs += list_scenarios(name) if "/" not in name else [name]
+    return refs
 
 
 def _number(table, section, key, low=-math.inf, high=math.inf, strict_low=False):
     value = table[key]
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+    if not is_finite_number(value):
         raise ScenarioError(f"[{section}].{key} must be a finite number, got {value!r}")
     if value < low or value > high or (strict_low and value == low):
         bound = f"{'>' if strict_low else '>='} {low}" + (f" and <= {high}" if high < math.inf else "")
@@ -88,8 +118,7 @@ def _number(table, section, key, low=-math.inf, high=math.inf, strict_low=False)
 
 def _list(table, section, key, length):
     value = table[key]
-    if not isinstance(value, list) or not all(
-            isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in value):
+    if not isinstance(value, list) or not all(is_finite_number(x) for x in value):
         raise ScenarioError(f"[{section}].{key} must be a list of finite numbers, got {value!r}")
     if len(value) != length:
         raise ScenarioError(f"[{section}].{key} has {len(value)} entries, expected {length}")
@@ -159,23 +188,43 @@ def load_scenario(ref):
     if not path.is_file():
         raise ScenarioError(f"scenario file not found: {path}")
     try:
-        doc = tomllib.loads(path.read_text())
+        doc = tomllib.loads(path.read_bytes().decode("utf-8"))
     except tomllib.TOMLDecodeError as e:
         raise ScenarioError(f"{path}: malformed TOML: {e}") from e
+    except UnicodeDecodeError as e:
+        raise ScenarioError(f"{path}: not UTF-8 text (byte {e.object[e.start]:#04x} at offset {e.start}); "
+                            "a scenario file is TOML, which is UTF-8") from e
+    return validate_scenario(load_model(str(ref).partition("/")[0]), path, doc)
+
+
+def validate_scenario(model, path, doc):
+    """Validate a scenario's TOML document (:func:`load_scenario` without the file).
+
+    Parameters
+    ----------
+    model : RobotModel
+    path : Path
+        The scenario's file (its stem is the scenario's name).
+    doc : dict
+        The parsed TOML.
+
+    Returns
+    -------
+    Scenario
+    """
     _check_keys(doc, "")
     for section in _SCHEMA:
         if section:
             if not isinstance(doc[section], dict):
                 raise ScenarioError(f"[{section}] must be a table")
             _check_keys(doc[section], section)
-    model = load_model(str(ref).partition("/")[0])
     k, k_mom = model.k, model.control.momentum_rows(model.k)
     mo, ga, nb, li = doc["motion"], doc["gains"], doc["neighbourhood"], doc["limits"]
     params = {
         "model": model.name,
-        "dt": _number(mo, "motion", "dt", 0.0, 0.1, strict_low=True),
-        "duration": _number(mo, "motion", "duration", 0.0, 1e4, strict_low=True),
-        "rest": _number(mo, "motion", "rest", 0.0, 1e4),
+        "dt": _number(mo, "motion", "dt", DT_MIN, DT_MAX),
+        "duration": _number(mo, "motion", "duration", 0.0, TIME_MAX, strict_low=True),
+        "rest": _number(mo, "motion", "rest", 0.0, TIME_MAX),
         "kp": _task_gains(model, _nonneg(_list(ga, "gains", "kp", model.m), "kp")),
         "kd": _task_gains(model, _nonneg(_list(ga, "gains", "kd", model.m), "kd")),
         "kvs": _nonneg(_list(ga, "gains", "kvs", k), "kvs"),
@@ -215,6 +264,15 @@ def _nonneg(values, key):
 
 
 def _check_consistency(model, p):
+    end = p["duration"] + p["rest"]
+    if p["dt"] > p["duration"]:
+        raise ParameterError(f"[motion].dt = {p['dt']} s is longer than the motion ({p['duration']} s)")
+    if end / p["dt"] > MAX_STEPS:
+        raise ParameterError(f"[motion] gives {end / p['dt']:.3g} steps of dt = {p['dt']} s "
+                             f"(duration + rest = {end} s); at most {MAX_STEPS:.0e} are run")
+    if p["t_in"] >= end:
+        raise ParameterError(f"[neighbourhood].t_in = {p['t_in']} s is not before the end of the run "
+                             f"(duration + rest = {end} s)")
     if p["t_out"] <= p["t_in"]:
         raise ParameterError(f"[neighbourhood] needs t_in < t_out, got {p['t_in']} and {p['t_out']}")
     if p["margin_out"] < p["margin_in"]:
@@ -230,6 +288,16 @@ def _check_consistency(model, p):
             raise ParameterError("reparameterize needs the rows MC tracks to be orthogonal to the path")
     if (np.abs(p["initial_deflection"]) >= p["plant_max_deflection"]).any():
         raise ParameterError("[initial].deflection must be smaller than [limits].plant_max_deflection")
+    if (np.abs(p["initial_deflection"]) >= p["max_deflection"]).any():
+        raise ParameterError("[initial].deflection must be smaller than [limits].max_deflection (the "
+                             "controller would refuse its first measurement)")
+    for key in ("deflection", "rate"):
+        guard, plant = p[f"max_{key}"], p[f"plant_max_{key}"]
+        if guard < plant:
+            # the controller would refuse, as a sensor fault, states the simulated plant survives
+            raise ParameterError(f"[limits].max_{key} = {guard} (the controller's input guard) is below "
+                                 f"plant_max_{key} = {plant} (the plant's breakdown bound); expected "
+                                 f"max_{key} >= plant_max_{key}")
 
 
 def _format(value):

@@ -66,9 +66,14 @@ typedef enum {
 #define CTL_HEALTH_ZERO_TORQUE  0x10u /* faults lasted longer than max_hold_steps */
 #define CTL_HEALTH_INSIDE       0x20u /* inside the neighbourhood */
 
+/* The bounds of the control period (s): below CTL_DT_MIN a step's time loses its resolution,
+ * above CTL_DT_MAX the laws are sampled too coarsely. codegen/scenario.py has the same values. */
+#define CTL_DT_MIN 1e-6
+#define CTL_DT_MAX 0.1
+
 /* The parameter table, checked by ctl_params_check at ctl_init. Units SI. */
 typedef struct {
-    double dt;                   /* s, control period, (0, 0.1] */
+    double dt;                   /* s, control period, [CTL_DT_MIN, CTL_DT_MAX] */
     double duration;             /* s, quintic motion time T, > 0 */
     double kp[6];                /* 1/s^2, resolved acceleration K_p over [v; w], >= 0 */
     double kd[6];                /* 1/s, K_d, >= 0 */

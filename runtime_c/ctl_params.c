@@ -62,8 +62,8 @@ ctl_status_t ctl_params_check(const ctl_params_t *params, const char **what)
     const char *bad = NULL;
     if (p == NULL) {
         bad = "parameter table is NULL";
-    } else if (!(is_pos(p->dt) && p->dt <= 0.1)) {
-        bad = "dt must be in (0, 0.1] s";
+    } else if (!(isfinite(p->dt) && p->dt >= CTL_DT_MIN && p->dt <= CTL_DT_MAX)) {
+        bad = "dt must be in [1e-6, 0.1] s";
     } else if (!(is_pos(p->duration) && p->duration <= 1e4)) {
         bad = "duration must be in (0, 1e4] s";
     } else if (!all_nonneg(p->kp, 6)) {

@@ -346,7 +346,7 @@ static const enum_name_t DAMPING_NAMES[] = {
 
 static const key_def_t KEYS[] = {
     {"model", T_NAME, 1u, B_NONE, B_NONE, 0.0, 0.0, 0, 0, NULL, 0u, FBM_MODEL_NAME},
-    REAL("dt", 1u, B_EXCL, 0.0, B_INCL, 0.1, "in (0, 0.1] s"),
+    REAL("dt", 1u, B_INCL, CTL_DT_MIN, B_INCL, CTL_DT_MAX, "in [1e-6, 0.1] s"),
     REAL("duration", 1u, B_EXCL, 0.0, B_INCL, 1e4, "in (0, 1e4] s"),
     REAL("rest", 1u, B_INCL, 0.0, B_INCL, 1e4, "in [0, 1e4] s"),
     REAL("kp", 6u, B_INCL, 0.0, B_NONE, 0.0, ">= 0"),
@@ -875,11 +875,59 @@ static void msg_order(msg_t *m, const parse_book_t *book, key_id_t hi, key_id_t 
     msg_quote(m, book->values[hi].p, book->values[hi].n);
 }
 
-/* After all lines: missing keys, then the checks that involve two keys. */
+/* "line N: initial_deflection value i must satisfy |x| < <bound> ('<b>' at line M); got '<x>'" */
+static int check_initial(msg_t *m, const sil_params_t *p, const parse_book_t *book, key_id_t bound_key,
+                         double bound)
+{
+    size_t i;
+    for (i = 0u; i < (size_t)FBM_NB; ++i) {
+        double x = p->initial_deflection[i];
+        if (!(x < bound && x > -bound)) {
+            span_t tok = nth_token(book->values[K_INITIAL_DEFLECTION], i);
+            msg_line(m, book->seen[K_INITIAL_DEFLECTION]);
+            msg_value_ref(m, &KEYS[K_INITIAL_DEFLECTION], i);
+            msg_str(m, " must satisfy |x| < ");
+            msg_str(m, KEYS[bound_key].name);
+            msg_str(m, " (");
+            msg_quote(m, book->values[bound_key].p, book->values[bound_key].n);
+            msg_str(m, " at line ");
+            msg_size(m, book->seen[bound_key]);
+            msg_str(m, "); got ");
+            msg_quote(m, tok.p, tok.n);
+            return -1;
+        }
+    }
+    return 0;
+}
+
+/* The length of the run: dt at most the motion, at most SIL_MAX_STEPS steps, t_in before the end. */
+static int check_run_length(msg_t *m, const sil_params_t *p, const parse_book_t *book)
+{
+    const double end = p->ctl.duration + p->rest;
+    if (!(p->ctl.dt <= p->ctl.duration)) {
+        msg_order(m, book, K_DT, K_DURATION, " must be <= ");
+        return -1;
+    }
+    if (!(end / p->ctl.dt <= SIL_MAX_STEPS)) {
+        msg_line(m, book->seen[K_DT]);
+        msg_str(m, "dt = ");
+        msg_quote(m, book->values[K_DT].p, book->values[K_DT].n);
+        msg_str(m, " gives more than 100000000 steps over duration + rest; expected (duration + rest) / dt <= 1e8");
+        return -1;
+    }
+    if (!(p->ctl.t_in < end)) {
+        msg_line(m, book->seen[K_T_IN]);
+        msg_str(m, "t_in must be before the end of the run (duration + rest); got ");
+        msg_quote(m, book->values[K_T_IN].p, book->values[K_T_IN].n);
+        return -1;
+    }
+    return 0;
+}
+
+/* After all lines: missing keys, then the checks that involve two keys (params.h). */
 static int check_all(msg_t *m, const sil_params_t *p, const parse_book_t *book)
 {
     const size_t *seen = book->seen;
-    const span_t *values = book->values;
     size_t i;
     const char *what = NULL;
     if (book->entries == 0u) {
@@ -901,21 +949,18 @@ static int check_all(msg_t *m, const sil_params_t *p, const parse_book_t *book)
         msg_order(m, book, K_MARGIN_OUT, K_MARGIN_IN, " must be >= ");
         return -1;
     }
-    for (i = 0u; i < (size_t)FBM_NB; ++i) {
-        double x = p->initial_deflection[i];
-        double bound = p->plant.max_deflection;
-        if (!(x < bound && x > -bound)) {
-            span_t tok = nth_token(values[K_INITIAL_DEFLECTION], i);
-            msg_line(m, seen[K_INITIAL_DEFLECTION]);
-            msg_value_ref(m, &KEYS[K_INITIAL_DEFLECTION], i);
-            msg_str(m, " must satisfy |x| < plant_max_deflection (");
-            msg_quote(m, values[K_PLANT_MAX_DEFLECTION].p, values[K_PLANT_MAX_DEFLECTION].n);
-            msg_str(m, " at line ");
-            msg_size(m, seen[K_PLANT_MAX_DEFLECTION]);
-            msg_str(m, "); got ");
-            msg_quote(m, tok.p, tok.n);
-            return -1;
-        }
+    if (check_run_length(m, p, book) != 0 ||
+        check_initial(m, p, book, K_PLANT_MAX_DEFLECTION, p->plant.max_deflection) != 0 ||
+        check_initial(m, p, book, K_MAX_DEFLECTION, p->ctl.max_deflection) != 0) {
+        return -1;
+    }
+    if (!(p->ctl.max_deflection >= p->plant.max_deflection)) {
+        msg_order(m, book, K_MAX_DEFLECTION, K_PLANT_MAX_DEFLECTION, " must be >= ");
+        return -1;
+    }
+    if (!(p->ctl.max_rate >= p->plant.max_rate)) {
+        msg_order(m, book, K_MAX_RATE, K_PLANT_MAX_RATE, " must be >= ");
+        return -1;
     }
     if (ctl_params_check(&p->ctl, &what) != CTL_OK) {
         msg_str(m, "the controller's table check failed: ");

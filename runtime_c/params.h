@@ -4,9 +4,10 @@
  *
  * Keys (values are decimal numbers unless said otherwise; lists are space-separated):
  *   model                 name; must equal FBM_MODEL_NAME (the model this binary was built for)
- *   dt                    s, control and integration step, (0, 0.1]
+ *   dt                    s, control and integration step, [1e-6, 0.1], <= duration
  *   duration              s, quintic motion time, (0, 1e4]
- *   rest                  s, time at rest after the motion, [0, 1e4]
+ *   rest                  s, time at rest after the motion, [0, 1e4]; the run has
+ *                         (duration + rest) / dt <= SIL_MAX_STEPS steps
  *   kp                    6 numbers >= 0 (1/s^2)
  *   kd                    6 numbers >= 0 (1/s)
  *   kvs                   FBM_NB numbers >= 0
@@ -16,16 +17,17 @@
  *   exit                  never | det_above | time | margin_above
  *   a_max                 > 0
  *   d_max                 > 0
- *   t_in                  >= 0
+ *   t_in                  >= 0, < duration + rest (the end of the run)
  *   t_out                 > t_in
  *   reparameterize        0 | 1
  *   replan                0 | 1
- *   max_deflection        > 0, the controller's input guard
- *   max_rate              > 0, the controller's input guard
+ *   max_deflection        > 0, the controller's input guard, >= plant_max_deflection
+ *   max_rate              > 0, the controller's input guard, >= plant_max_rate
  *   max_hold_steps        integer in [0, 1000000]
  *   plant_max_deflection  > 0, breakdown bound of the simulated plant
  *   plant_max_rate        > 0, breakdown bound of the simulated plant
  *   initial_deflection    FBM_NB numbers, q_b - q_rest at t = 0, each |.| < plant_max_deflection
+ *                         and < max_deflection
  *   max_entries           integer in [1, 1000000], times the neighbourhood may be entered
  *   kl                    >= 0 (1/s), the VS law's self-motion damping K_L
  *   self_motion_damping   never | after_exit | always: when K_L acts
@@ -50,8 +52,12 @@
  * Order of the checks: a mismatching `model` (the first well-formed model line) is reported
  * first, whatever else is wrong, since a file for another model has other list lengths; then
  * the lines in order (the first bad line is reported); then the first missing key in the order
- * above; then t_out > t_in and |initial_deflection| < plant_max_deflection; then
- * ctl_params_check (e.g. reparameterize = 1 needs inside_mode = mc).
+ * above; then the checks that involve two keys, in this order: t_out > t_in, margin_out >=
+ * margin_in, dt <= duration, the step count, t_in before the end, |initial_deflection| <
+ * plant_max_deflection and < max_deflection, max_deflection >= plant_max_deflection, max_rate
+ * >= plant_max_rate (the controller's guard would otherwise refuse, as a sensor fault, a state
+ * the plant survives); then ctl_params_check (e.g. reparameterize = 1 needs inside_mode = mc).
+ * codegen/scenario.py checks the same bounds (tests/test_limits.py runs both on one table).
  * Every message is one line; it starts with "line N: " when it concerns a line, and names the
  * key and what was expected, e.g. "line 7: kp expects 6 values, got 5". Text quoted from the
  * file is cut at 40 characters and shows non-printable bytes as '?'.
@@ -63,6 +69,9 @@
 
 #include "ctl.h"
 #include "plant.h"
+
+/* The most control steps of a run, (duration + rest) / dt (codegen/scenario.py: MAX_STEPS). */
+#define SIL_MAX_STEPS 1e8
 
 typedef struct {
     ctl_params_t ctl;

@@ -1,15 +1,24 @@
 /* Software-in-the-loop run: the controller of ctl.c against the plant of plant.c.
  *
- * usage: fbm_sil PARAMS OUT_PREFIX
+ * usage: fbm_sil [--allow-large-log] PARAMS OUT_PREFIX
+ *        fbm_sil --check PARAMS     validate PARAMS only: "ok: N rows, a log of at most B bytes"
+ *        fbm_sil --describe         what this executable was built from: its model, the input
+ *                                   hash of the model's files and the digest of the generated code
  *
  * Reads and validates PARAMS (params.h), runs the scenario at the fixed step, and writes
- * OUT_PREFIX.csv (one row per control step) and OUT_PREFIX.json (metrics). Both are written
- * under a .partial name and renamed when complete: a failed or interrupted run leaves no
- * half-written log under the final names. A breakdown of the plant is a result: the run stops,
- * the logs are written with the time and the reason, and the exit status is 0.
+ * OUT_PREFIX.csv (one row per control step) and OUT_PREFIX.json (metrics). A run whose log could
+ * exceed SIL_LOG_MAX bytes (an upper bound from the step count and the columns) is refused
+ * unless --allow-large-log is given. Both logs are written under a .partial name, closed, and
+ * renamed when complete: a failed or interrupted run leaves no half-written log under the final
+ * names. The JSON names its CSV, its size and its CRC-32, so a pair mixed by a kill between the
+ * two renames is detected by the reader (codegen/logs.py). SIGINT, SIGTERM, SIGHUP and SIGPIPE
+ * (the reader of the progress lines is gone) stop the run at the next step: the partial files
+ * are removed and the process ends by the same signal. A breakdown of the plant is a result: the
+ * run stops, the logs are written with the time and the reason, and the exit status is 0.
  * Exit status: 0 run done, 2 usage or parameter error, 3 I/O error, 4 controller set-up error. */
-#define _POSIX_C_SOURCE 199309L /* clock_gettime: this executable is the host side, not flight code */
+#define _POSIX_C_SOURCE 199309L /* clock_gettime, sigaction: this executable is the host side */
 #include <math.h>
+#include <signal.h>
 #include <stdio.h>
 #include <string.h>
 #include <time.h>
@@ -19,8 +28,32 @@
 #include "params.h"
 #include "plant.h"
 
-enum { EXIT_DONE = 0, EXIT_USAGE = 2, EXIT_IO = 3, EXIT_SETUP = 4 };
+enum { EXIT_DONE = 0, EXIT_USAGE = 2, EXIT_IO = 3, EXIT_SETUP = 4, RUN_STOPPED = -1 };
 enum { PATH_MAX_LEN = 4096 };
+
+/* The largest log written without --allow-large-log (bytes, estimated from above). */
+#define SIL_LOG_MAX 1e9
+/* The most characters of one logged value with its separator: "%.12g" of a negative double with
+ * a three-digit exponent, "-1.23456789012e-308", and a comma or the line's end. */
+#define SIL_VALUE_MAX 20.0
+
+/* The signal that asked the run to stop, 0 if none. */
+static volatile sig_atomic_t g_signal = 0;
+
+static void on_signal(int sig) { g_signal = sig; }
+
+static void catch_signals(void)
+{
+    static const int SIGNALS[] = {SIGINT, SIGTERM, SIGHUP, SIGPIPE};
+    struct sigaction sa;
+    size_t i;
+    (void)memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    (void)sigemptyset(&sa.sa_mask);
+    for (i = 0u; i < sizeof SIGNALS / sizeof SIGNALS[0]; ++i) {
+        (void)sigaction(SIGNALS[i], &sa, NULL);
+    }
+}
 
 static const double Q_REST[FBM_NV] = FBM_Q_REST;
 static const genfn_t TIP = GENFN(tip);
@@ -64,6 +97,27 @@ static const column_t COLUMNS[] = {
     {"momentum", FBM_NMOM}, {"mom_hold", FBM_NMOM}, {"kl", 0}, {"ref", FBM_NREF}, {"s", 0},
     {"health", 0}};
 enum { N_COLUMN_GROUPS = (int)(sizeof COLUMNS / sizeof COLUMNS[0]) };
+
+static int n_columns(void)
+{
+    int g, n = 0;
+    for (g = 0; g < N_COLUMN_GROUPS; ++g) {
+        n += COLUMNS[g].count == 0 ? 1 : COLUMNS[g].count;
+    }
+    return n;
+}
+
+/* The control steps after t = 0 (the parser bounds (duration + rest) / dt by SIL_MAX_STEPS). */
+static unsigned long n_steps(const sil_params_t *p)
+{
+    return (unsigned long)floor((p->ctl.duration + p->rest) / p->ctl.dt + 0.5);
+}
+
+/* An upper bound of the CSV's size: every row at its longest (the header is shorter than a row). */
+static double log_bytes_max(const sil_params_t *p)
+{
+    return ((double)n_steps(p) + 2.0) * (double)n_columns() * SIL_VALUE_MAX;
+}
 
 static void write_names(FILE *f, const char *first, const char *sep, const char *quote)
 {
@@ -140,15 +194,55 @@ static void write_list(FILE *f, const char *key, const double *x, int n)
     fputs("],\n", f);
 }
 
+/* The CSV as written: its size and CRC-32 (the reflected polynomial 0xEDB88320 of zlib and
+ * Python's zlib.crc32), read back from the closed file. */
+typedef struct {
+    unsigned long bytes;
+    unsigned long crc32;
+} csv_sum_t;
+
+static int sum_file(const char *path, csv_sum_t *sum)
+{
+    static unsigned char buf[65536];
+    static unsigned long table[256];
+    unsigned long crc = 0xFFFFFFFFul;
+    size_t n, i;
+    int k, ok;
+    FILE *f;
+    for (i = 0u; i < 256u; ++i) {
+        unsigned long c = (unsigned long)i;
+        for (k = 0; k < 8; ++k) {
+            c = (c & 1ul) ? 0xEDB88320ul ^ (c >> 1) : c >> 1;
+        }
+        table[i] = c;
+    }
+    f = fopen(path, "rb");
+    if (f == NULL) {
+        return 0;
+    }
+    sum->bytes = 0ul;
+    while ((n = fread(buf, 1u, sizeof buf, f)) > 0u) {
+        for (i = 0u; i < n; ++i) {
+            crc = table[(crc ^ buf[i]) & 0xFFul] ^ (crc >> 8);
+        }
+        sum->bytes += (unsigned long)n;
+    }
+    ok = !ferror(f);
+    ok = (fclose(f) == 0) && ok;
+    sum->crc32 = (crc ^ 0xFFFFFFFFul) & 0xFFFFFFFFul;
+    return ok;
+}
+
 static void write_json(FILE *f, const metrics_t *m, const sil_params_t *p, double wall, const char *csv,
-                       long csv_bytes)
+                       const csv_sum_t *sum)
 {
     fputs("{\n", f);
     fprintf(f, "  \"model\": \"%s\",\n", FBM_MODEL_NAME);
     fprintf(f, "  \"input_hash\": \"%s\",\n", FBM_INPUT_HASH);
     fprintf(f, "  \"code_digest\": \"%s\",\n", FBM_CODE_DIGEST);
     fprintf(f, "  \"csv\": \"%s\",\n", csv);
-    fprintf(f, "  \"csv_bytes\": %ld,\n", csv_bytes);
+    fprintf(f, "  \"csv_bytes\": %lu,\n", sum->bytes);
+    fprintf(f, "  \"csv_crc32\": %lu,\n", sum->crc32);
     write_names(f, "  \"columns\": [", ", ", "\"");
     fputs("],\n", f);
     fprintf(f, "  \"status\": \"%s\",\n", m->breakdown ? "breakdown" : "completed");
@@ -177,8 +271,7 @@ static int run(const sil_params_t *p, FILE *csv, metrics_t *m)
 {
     double q[FBM_NV], v[FBM_NV], vdot[FBM_NV], tau[FBM_NA], vdot_b_meas[FBM_NB], tip[3];
     ctl_telemetry_t tel;
-    const double total = p->ctl.duration + p->rest;
-    const unsigned long n_steps = (unsigned long)floor(total / p->ctl.dt + 0.5);
+    const unsigned long last = n_steps(p);
     unsigned long step, next_report = 0ul;
     int i;
     for (i = 0; i < FBM_NV; ++i) {
@@ -191,13 +284,18 @@ static int run(const sil_params_t *p, FILE *csv, metrics_t *m)
     }
     write_header(csv);
     m->reason = "motion completed";
-    for (step = 0ul; step <= n_steps; ++step) {
+    for (step = 0ul; step <= last; ++step) {
         const double t = (double)step * p->ctl.dt;
         ctl_status_t cs;
         plant_status_t ps;
+        if (g_signal != 0) {
+            (void)ctl_terminate();
+            return RUN_STOPPED;
+        }
         for (i = 0; i < FBM_NB; ++i) vdot_b_meas[i] = vdot[i];
         cs = ctl_step(t, q, v, vdot_b_meas, tau, &tel);
         if (tip_position(q, tip) != 0) {
+            (void)ctl_terminate();
             return EXIT_SETUP;
         }
         write_row(csv, t, (int)cs, q, v, tau, tip, &tel);
@@ -205,11 +303,11 @@ static int run(const sil_params_t *p, FILE *csv, metrics_t *m)
         m->final_time = t;
         m->steps = step + 1ul;
         if (step >= next_report) {
-            printf("progress %.3f\n", (double)step / (double)n_steps);
+            printf("progress %.3f\n", last > 0ul ? (double)step / (double)last : 1.0);
             fflush(stdout);
-            next_report += n_steps / 100ul + 1ul;
+            next_report += last / 100ul + 1ul;
         }
-        if (step == n_steps) {
+        if (step == last) {
             break;
         }
         ps = plant_rk4(q, v, tau, p->ctl.dt, &p->plant, vdot);
@@ -243,32 +341,135 @@ static const char *base_name(const char *path)
     return slash != NULL ? slash + 1 : path;
 }
 
+static void usage(FILE *f)
+{
+    fprintf(f, "usage: fbm_sil [--allow-large-log] PARAMS OUT_PREFIX | --check PARAMS | --describe   "
+               "(model %s; a log above %.0f bytes needs --allow-large-log)\n", FBM_MODEL_NAME, SIL_LOG_MAX);
+}
+
+/* The output prefix must name a file: not empty, not ending in '/', room for the suffixes. */
+static int check_prefix(const char *prefix)
+{
+    if (strlen(prefix) + 16u > (size_t)PATH_MAX_LEN) {
+        fprintf(stderr, "fbm_sil: output prefix too long\n");
+        return 0;
+    }
+    if (base_name(prefix)[0] == '\0') {
+        fprintf(stderr, "fbm_sil: output prefix '%s' has no file name (expected e.g. out/%s/run)\n", prefix,
+                FBM_MODEL_NAME);
+        return 0;
+    }
+    return 1;
+}
+
+static int read_params(const char *path, sil_params_t *params)
+{
+    char err[512];
+    if (sil_params_read(path, params, err, sizeof err) != 0) {
+        fprintf(stderr, "fbm_sil: %s: %s\n", path, err);
+        return 0;
+    }
+    return 1;
+}
+
+/* Remove the partial logs of a run a signal stopped, say so, and end by that signal. */
+static int stopped(const char *csv_part, const char *json_part)
+{
+    const int sig = (int)g_signal;
+    remove(csv_part);
+    remove(json_part);
+    fprintf(stderr, "fbm_sil: stopped by signal %d; no log written\n", sig);
+    (void)signal(sig, SIG_DFL);
+    (void)raise(sig);
+    return 128 + sig;
+}
+
+/* Write the JSON of a finished run beside the closed CSV, then rename both into place. */
+static int finish(const metrics_t *metrics, const sil_params_t *params, double wall, const char *prefix)
+{
+    char csv_name[PATH_MAX_LEN], csv_part[PATH_MAX_LEN], json_name[PATH_MAX_LEN], json_part[PATH_MAX_LEN];
+    csv_sum_t sum;
+    FILE *json;
+    sprintf(csv_name, "%s.csv", prefix);
+    sprintf(csv_part, "%s.csv.partial", prefix);
+    sprintf(json_name, "%s.json", prefix);
+    sprintf(json_part, "%s.json.partial", prefix);
+    if (!sum_file(csv_part, &sum)) {
+        remove(csv_part);
+        fprintf(stderr, "fbm_sil: cannot read back %s\n", csv_part);
+        return EXIT_IO;
+    }
+    json = fopen(json_part, "w");
+    if (json == NULL) {
+        remove(csv_part);
+        fprintf(stderr, "fbm_sil: cannot open %s for writing\n", json_part);
+        return EXIT_IO;
+    }
+    write_json(json, metrics, params, wall, base_name(csv_name), &sum);
+    if (!close_partial(json, json_part)) {
+        remove(csv_part);
+        return EXIT_IO;
+    }
+    if (g_signal != 0) {
+        return stopped(csv_part, json_part);
+    }
+    /* Both files are complete and closed under their .partial names before either is renamed,
+     * so the old pair stays until the new one is whole; a kill between the two renames leaves a
+     * new CSV beside the old JSON, which names another size and CRC: the reader refuses it. */
+    if (rename(csv_part, csv_name) != 0 || rename(json_part, json_name) != 0) {
+        remove(csv_part);
+        remove(json_part);
+        fprintf(stderr, "fbm_sil: cannot rename the logs into place at %s\n", prefix);
+        return EXIT_IO;
+    }
+    return EXIT_DONE;
+}
+
 int main(int argc, char **argv)
 {
     static sil_params_t params;
     static metrics_t metrics;
-    char err[512], csv_name[PATH_MAX_LEN], csv_part[PATH_MAX_LEN], json_name[PATH_MAX_LEN],
-        json_part[PATH_MAX_LEN];
-    FILE *csv, *json;
+    char csv_part[PATH_MAX_LEN], json_part[PATH_MAX_LEN];
+    const char *params_path, *prefix;
+    FILE *csv;
     struct timespec start, end;
-    long csv_bytes;
-    int rc;
-    if (argc != 3) {
-        fprintf(stderr, "usage: fbm_sil PARAMS OUT_PREFIX   (model %s)\n", FBM_MODEL_NAME);
+    int rc, allow_large = 0;
+    catch_signals();
+    if (argc == 2 && strcmp(argv[1], "--describe") == 0) {
+        printf("model %s\ninput_hash %s\ncode_digest %s\n", FBM_MODEL_NAME, FBM_INPUT_HASH, FBM_CODE_DIGEST);
+        return EXIT_DONE;
+    }
+    if (argc == 2 && strcmp(argv[1], "--help") == 0) {
+        usage(stdout);
+        return EXIT_DONE;
+    }
+    if (argc == 3 && strcmp(argv[1], "--check") == 0) {
+        if (!read_params(argv[2], &params)) {
+            return EXIT_USAGE;
+        }
+        printf("ok: %lu rows, a log of at most %.0f bytes\n", n_steps(&params) + 1ul, log_bytes_max(&params));
+        return EXIT_DONE;
+    }
+    if (argc == 4 && strcmp(argv[1], "--allow-large-log") == 0) {
+        allow_large = 1;
+    }
+    if (argc != 3 + allow_large || argv[1 + allow_large][0] == '-') {
+        usage(stderr);
         return EXIT_USAGE;
     }
-    if (sil_params_read(argv[1], &params, err, sizeof err) != 0) {
-        fprintf(stderr, "fbm_sil: %s: %s\n", argv[1], err);
+    params_path = argv[1 + allow_large];
+    prefix = argv[2 + allow_large];
+    if (!read_params(params_path, &params) || !check_prefix(prefix)) {
         return EXIT_USAGE;
     }
-    if (strlen(argv[2]) + 16 > PATH_MAX_LEN) {
-        fprintf(stderr, "fbm_sil: output prefix too long\n");
+    if (!allow_large && log_bytes_max(&params) > SIL_LOG_MAX) {
+        fprintf(stderr, "fbm_sil: %s: the log could take %.0f MB (%lu rows of %d columns), more than the "
+                        "%.0f MB allowed; shorten the run, raise dt, or pass --allow-large-log\n", params_path,
+                log_bytes_max(&params) / 1e6, n_steps(&params) + 1ul, n_columns(), SIL_LOG_MAX / 1e6);
         return EXIT_USAGE;
     }
-    sprintf(csv_name, "%s.csv", argv[2]);
-    sprintf(csv_part, "%s.csv.partial", argv[2]);
-    sprintf(json_name, "%s.json", argv[2]);
-    sprintf(json_part, "%s.json.partial", argv[2]);
+    sprintf(csv_part, "%s.csv.partial", prefix);
+    sprintf(json_part, "%s.json.partial", prefix);
     csv = fopen(csv_part, "w");
     if (csv == NULL) {
         fprintf(stderr, "fbm_sil: cannot open %s for writing\n", csv_part);
@@ -279,39 +480,20 @@ int main(int argc, char **argv)
     clock_gettime(CLOCK_MONOTONIC, &end);
     if (rc != EXIT_DONE) {
         fclose(csv);
+        if (rc == RUN_STOPPED) {
+            return stopped(csv_part, json_part);
+        }
         remove(csv_part);
         fprintf(stderr, "fbm_sil: the controller or the plant could not be set up\n");
         return rc;
     }
-    json = fopen(json_part, "w");
-    if (json == NULL) {
-        fclose(csv);
-        remove(csv_part);
-        fprintf(stderr, "fbm_sil: cannot open %s for writing\n", json_part);
-        return EXIT_IO;
-    }
-    /* Both files are complete and closed under their .partial names before either is renamed,
-     * so the old pair stays until the new one is whole; the JSON names its CSV and its size, so
-     * a pair mixed by a kill between the two renames is detected by the reader. */
-    fflush(csv);
-    csv_bytes = ftell(csv);
-    write_json(json, &metrics, &params,
-               (double)(end.tv_sec - start.tv_sec) + 1e-9 * (double)(end.tv_nsec - start.tv_nsec),
-               base_name(csv_name), csv_bytes);
     if (!close_partial(csv, csv_part)) {
-        fclose(json);
-        remove(json_part);
         return EXIT_IO;
     }
-    if (!close_partial(json, json_part)) {
-        remove(csv_part);
-        return EXIT_IO;
-    }
-    if (rename(csv_part, csv_name) != 0 || rename(json_part, json_name) != 0) {
-        remove(csv_part);
-        remove(json_part);
-        fprintf(stderr, "fbm_sil: cannot rename the logs into place at %s\n", argv[2]);
-        return EXIT_IO;
+    rc = finish(&metrics, &params,
+                (double)(end.tv_sec - start.tv_sec) + 1e-9 * (double)(end.tv_nsec - start.tv_nsec), prefix);
+    if (rc != EXIT_DONE) {
+        return rc;
     }
     printf("%s %s at t = %.3f s: %s\n", FBM_MODEL_NAME, metrics.breakdown ? "breakdown" : "completed",
            metrics.final_time, metrics.reason);

@@ -14,9 +14,11 @@ case runs in an empty folder of WORK_DIR and must
   - leave no log: no OUT.csv, OUT.json, OUT.csv.partial or OUT.json.partial (the folder stays
     empty).
 
-The good file must exit 0 and leave exactly OUT.csv and OUT.json. A run killed by SIGKILL
-halfway must leave neither OUT.csv nor OUT.json (only .partial files, which a killed process
-cannot remove). Prints one line per case and "N passed, M failed".
+The good file must exit 0 and leave exactly OUT.csv and OUT.json; `--check` accepts it and
+`--describe` names the model. A run killed by SIGKILL halfway must leave neither OUT.csv nor
+OUT.json (only .partial files, which a killed process cannot remove); a run stopped by SIGINT,
+SIGTERM, SIGHUP or SIGPIPE (its reader gone) halfway must end by that signal and leave nothing,
+not even a .partial file. Prints one line per case and "N passed, M failed".
 """
 
 from __future__ import annotations
@@ -84,6 +86,34 @@ class Runner:
             problems.append(f"files left: {left}")
         self.report(not problems, f"{name} -> exit {r.returncode}: {lines[0][:110] if lines else ''}",
                     "; ".join(problems))
+
+
+def stopped_halfway(run: Runner, sil: Path, params: bytes, sig: signal.Signals) -> None:
+    """Start a long run, wait for its first progress line, then signal it (SIGPIPE: close the
+    pipe of its progress lines, so that the next one raises it)."""
+    d = run.folder()
+    (d / "long.params").write_bytes(params)
+    proc = subprocess.Popen([str(sil), "--allow-large-log", str(d / "long.params"), str(d / "OUT")],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=ENV)
+    assert proc.stdout is not None and proc.stderr is not None
+    line = proc.stdout.readline()           # "progress 0.000": the run has started
+    time.sleep(0.2)
+    if sig == signal.SIGPIPE:
+        proc.stdout.close()
+    else:
+        proc.send_signal(sig)
+    proc.wait(timeout=TIMEOUT)
+    err = proc.stderr.read().decode(errors="replace").strip()
+    names = sorted(p.name for p in d.iterdir() if p.name != "long.params")
+    if sig == signal.SIGKILL:
+        ok = "OUT.csv" not in names and "OUT.json" not in names
+        expected = "no OUT.csv, no OUT.json"
+    else:
+        ok = not names and err == f"fbm_sil: stopped by signal {int(sig)}; no log written"
+        expected = "nothing, one line on stderr"
+    ok = ok and proc.returncode == -sig
+    run.report(ok, f"a run stopped by {sig.name} halfway ({line.decode().strip()!r}, exit {proc.returncode}) "
+                   f"leaves {names or 'nothing'}: {expected}", f"left {names}, stderr {err!r}")
 
 
 def entries(text: str) -> list[tuple[str, str]]:
@@ -173,7 +203,7 @@ def main(argv: list[str]) -> int:
         run.bad(f"{k} = {v!r}", render(replaced(good, k, v)), needle=needle)
     # Out of range.
     out_of_range = [
-        ("dt", "0"), ("dt", "-0.001"), ("dt", "0.2"), ("duration", "0"), ("duration", "1e5"),
+        ("dt", "0"), ("dt", "-0.001"), ("dt", "0.2"), ("dt", "1e-19"), ("dt", "9e-7"), ("duration", "0"), ("duration", "1e5"),
         ("rest", "-1"), ("kp", " ".join(["-1"] + ["1"] * 5)), ("kd", " ".join(["1"] * 5 + ["-0.5"])),
         ("a_max", "0"), ("d_max", "-1"), ("t_in", "-1"), ("max_deflection", "0"), ("max_rate", "-5"),
         ("max_hold_steps", "-1"), ("max_hold_steps", "1000001"), ("max_entries", "0"),
@@ -201,22 +231,30 @@ def main(argv: list[str]) -> int:
     run.bad("an output folder that does not exist", render(good), prefix="no/such/folder/OUT",
             expect=EXIT_IO, needle="cannot open")
     run.bad("an output prefix of 5000 characters", render(good), prefix="p" * 5000, needle="too long")
+    run.bad("an empty output prefix", render(good), prefix="", needle="no file name")
+    run.bad("an output prefix that names a folder", render(good), prefix="./", needle="no file name")
+    long_run = render(replaced(replaced(good, "duration", "10000"), "rest", "10000"))
+    run.bad("a log above the limit without --allow-large-log", long_run, needle="--allow-large-log")
+    run.bad("--check of a bad file", render(replaced(good, "dt", "1e-19")),
+            args=["--check", "in.params"], needle="dt must be in [1e-6, 0.1] s")
+    run.bad("an unknown option", render(good), args=["--fast", "in.params", "OUT"], needle="usage")
 
-    # A run killed halfway leaves no log under the final names: a slow motion (1e4 s, then
-    # 1e4 s at rest: hours of computing), killed after its first progress line.
-    d = run.folder()
-    (d / "long.params").write_bytes(render(replaced(replaced(good, "duration", "10000"), "rest", "10000")))
-    proc = subprocess.Popen([str(sil), str(d / "long.params"), str(d / "OUT")], stdout=subprocess.PIPE,
-                            stderr=subprocess.DEVNULL, env=ENV)
-    assert proc.stdout is not None
-    line = proc.stdout.readline()           # "progress 0.000": the run has started
-    time.sleep(0.2)
-    proc.send_signal(signal.SIGKILL)
-    proc.wait(timeout=TIMEOUT)
-    names = sorted(p.name for p in d.iterdir() if p.name != "long.params")
-    run.report(proc.returncode == -signal.SIGKILL and "OUT.csv" not in names and "OUT.json" not in names,
-               f"a run killed halfway ({line.decode().strip()!r}, exit {proc.returncode}) leaves "
-               f"{names or 'nothing'}: no OUT.csv, no OUT.json", f"left {names}")
+    # What the executable says about itself and a file it only checks.
+    r = subprocess.run([str(sil), "--describe"], capture_output=True, timeout=TIMEOUT, env=ENV)
+    lines = r.stdout.decode().splitlines()
+    run.report(r.returncode == 0 and lines[:1] == [f"model {model}"] and len(lines) == 3
+               and lines[1].startswith("input_hash sha256:") and lines[2].startswith("code_digest sha256:"),
+               f"--describe: {lines}")
+    r = subprocess.run([str(sil), "--check", str(good_path)], capture_output=True, timeout=TIMEOUT, env=ENV)
+    run.report(r.returncode == 0 and r.stdout.decode().startswith("ok: "), f"--check of the good file: "
+               f"{r.stdout.decode().strip()}", r.stderr.decode()[-300:])
+
+    # A run stopped halfway: a slow motion (1000 s, then 1000 s at rest: minutes of computing),
+    # stopped after its first progress line. SIGKILL leaves no log under the final names (its
+    # .partial files stay: nothing can remove them); the other signals leave nothing at all.
+    slow = render(replaced(replaced(good, "duration", "1000"), "rest", "1000"))
+    for sig in (signal.SIGKILL, signal.SIGTERM, signal.SIGINT, signal.SIGHUP, signal.SIGPIPE):
+        stopped_halfway(run, sil, slow, sig)
 
     print(f"{run.passed} passed, {run.failed} failed")
     return 0 if run.failed == 0 else 1

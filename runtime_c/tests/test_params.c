@@ -94,8 +94,8 @@ static void init_valid(void)
     (void)snprintf(g_value[K_T_OUT], sizeof g_value[0], "0.7");
     (void)snprintf(g_value[K_REPARAMETERIZE], sizeof g_value[0], "1");
     (void)snprintf(g_value[K_REPLAN], sizeof g_value[0], "1");
-    (void)snprintf(g_value[K_MAX_DEFLECTION], sizeof g_value[0], "0.2");
-    (void)snprintf(g_value[K_MAX_RATE], sizeof g_value[0], "10");
+    (void)snprintf(g_value[K_MAX_DEFLECTION], sizeof g_value[0], "0.8");
+    (void)snprintf(g_value[K_MAX_RATE], sizeof g_value[0], "60");
     (void)snprintf(g_value[K_MAX_HOLD_STEPS], sizeof g_value[0], "5");
     (void)snprintf(g_value[K_PLANT_MAX_DEFLECTION], sizeof g_value[0], "0.5");
     (void)snprintf(g_value[K_PLANT_MAX_RATE], sizeof g_value[0], "50");
@@ -355,7 +355,7 @@ static int values_are_valid(const sil_params_t *p)
     ok = ok && same(p->ctl.a_max, 0.05) && same(p->ctl.d_max, 1e-3) && same(p->ctl.t_in, 0.2) &&
          same(p->ctl.t_out, 0.7);
     ok = ok && p->ctl.reparameterize == 1 && p->ctl.replan == 1 && p->ctl.max_hold_steps == 5;
-    ok = ok && same(p->ctl.max_deflection, 0.2) && same(p->ctl.max_rate, 10.0);
+    ok = ok && same(p->ctl.max_deflection, 0.8) && same(p->ctl.max_rate, 60.0);
     ok = ok && same(p->plant.max_deflection, 0.5) && same(p->plant.max_rate, 50.0);
     ok = ok && p->ctl.max_entries == 3 && same(p->ctl.kl, 1.5) &&
          p->ctl.self_motion_damping == CTL_DAMP_AFTER_EXIT;
@@ -402,7 +402,7 @@ static void test_valid(void)
             int key;
             const char *value;
         } cases[] = {
-            {K_DT, "0.1"}, {K_DT, ".5e-3"}, {K_DT, "5.e-3"}, {K_DT, "+1E-3"}, {K_DT, "1e-300"},
+            {K_DT, "0.1"}, {K_DT, ".5e-3"}, {K_DT, "5.e-3"}, {K_DT, "+1E-3"}, {K_DT, "1e-6"},
             {K_DURATION, "1e4"}, {K_DURATION, "10000.0"}, {K_REST, "0"}, {K_REST, "-0"},
             {K_REST, "1e4"}, {K_T_IN, "0"}, {K_T_IN, "0.0"}, {K_MAX_HOLD_STEPS, "0"},
             {K_MAX_HOLD_STEPS, "1000000"}, {K_MAX_HOLD_STEPS, "007"}, {K_MAX_HOLD_STEPS, "+3"},
@@ -797,6 +797,80 @@ static void test_types(void)
     }
 }
 
+/* The checks of params.h that involve the length of the run and the guards (duration 2.5 s,
+ * rest 1 s, t_in 0.2 s, max_deflection 0.8, plant_max_deflection 0.5, max_rate 60, plant_max_rate
+ * 50 in the valid file). */
+static void test_run_length_and_guards(void)
+{
+    static const struct {
+        int key;
+        const char *value;
+        const char *want;
+    } cases[] = {
+        {K_MAX_DEFLECTION, "0.4", "max_deflection must be >= plant_max_deflection ('0.5' at line"},
+        {K_MAX_DEFLECTION, "0.5", NULL},
+        {K_MAX_RATE, "49.9", "max_rate must be >= plant_max_rate ('50' at line"},
+        {K_MAX_RATE, "50", NULL},
+    };
+    size_t i, len;
+    char name[160];
+    /* t_in before the end, with t_out after it (allowed: the run ends inside) */
+    (void)snprintf(g_value[K_T_OUT], sizeof g_value[0], "100");
+    len = with_value(g_text, sizeof g_text, K_T_IN, "3.5");
+    (void)expect_fail("run length: t_in = 3.5 at the end", g_text, len,
+                      "t_in must be before the end of the run (duration + rest); got '3.5'");
+    len = with_value(g_text, sizeof g_text, K_T_IN, "3.49");
+    (void)expect_ok("run length: t_in = 3.49 before the end, t_out = 100 after it", g_text, len, NULL);
+    init_valid();
+    for (i = 0u; i < sizeof cases / sizeof cases[0]; ++i) {
+        len = with_value(g_text, sizeof g_text, cases[i].key, cases[i].value);
+        (void)snprintf(name, sizeof name, "run length and guards: %s = %s", KEY_NAMES[cases[i].key], cases[i].value);
+        if (cases[i].want == NULL) {
+            (void)expect_ok(name, g_text, len, NULL);
+        } else {
+            (void)expect_fail(name, g_text, len, cases[i].want);
+        }
+    }
+    {   /* dt longer than the motion */
+        render_t r = plain();
+        r.repl = K_DURATION;
+        r.value = "0.05";
+        r.extra = NULL;
+        (void)snprintf(g_value[K_DT], sizeof g_value[0], "0.06");
+        len = render(g_text, sizeof g_text, &r);
+        (void)expect_fail("run length: dt = 0.06 > duration = 0.05", g_text, len, "dt must be <= duration ('0.05' at line");
+        init_valid();
+    }
+    {   /* the step count: 1e4 + 1e4 s at 1e-4 s is 2e8 steps */
+        render_t r = plain();
+        r.repl = K_DURATION;
+        r.value = "1e4";
+        (void)snprintf(g_value[K_REST], sizeof g_value[0], "1e4");
+        (void)snprintf(g_value[K_DT], sizeof g_value[0], "1e-4");
+        len = render(g_text, sizeof g_text, &r);
+        (void)expect_fail("run length: 2e8 steps", g_text, len,
+                          "dt = '1e-4' gives more than 100000000 steps over duration + rest");
+        (void)snprintf(g_value[K_DT], sizeof g_value[0], "2e-4");
+        len = render(g_text, sizeof g_text, &r);
+        (void)expect_ok("run length: 1e8 steps exactly", g_text, len, NULL);
+        init_valid();
+    }
+    {   /* |initial_deflection| < max_deflection: reported before the guard's own bound */
+        char list[256];
+        int j;
+        list[0] = '\0';
+        for (j = 0; j < FBM_NB; ++j) {
+            (void)strcat(list, j == 0 ? "" : " ");
+            (void)strcat(list, j + 1 == FBM_NB ? "0.45" : "0");
+        }
+        (void)snprintf(g_value[K_MAX_DEFLECTION], sizeof g_value[0], "0.45");
+        len = with_value(g_text, sizeof g_text, K_INITIAL_DEFLECTION, list);
+        (void)expect_fail("initial_deflection at the controller's guard", g_text, len,
+                          "must satisfy |x| < max_deflection ('0.45'");
+        init_valid();
+    }
+}
+
 static void test_ranges(void)
 {
     static const struct {
@@ -804,10 +878,12 @@ static void test_ranges(void)
         const char *value;
         const char *want;
     } cases[] = {
-        {K_DT, "0", "dt must be in (0, 0.1] s; got '0'"},
-        {K_DT, "-0", "dt must be in (0, 0.1] s"},
-        {K_DT, "-0.001", "dt must be in (0, 0.1] s"},
-        {K_DT, "0.1000001", "dt must be in (0, 0.1] s; got '0.1000001'"},
+        {K_DT, "0", "dt must be in [1e-6, 0.1] s; got '0'"},
+        {K_DT, "-0", "dt must be in [1e-6, 0.1] s"},
+        {K_DT, "-0.001", "dt must be in [1e-6, 0.1] s"},
+        {K_DT, "9.99e-7", "dt must be in [1e-6, 0.1] s; got '9.99e-7'"},
+        {K_DT, "1e-19", "dt must be in [1e-6, 0.1] s; got '1e-19'"},
+        {K_DT, "0.1000001", "dt must be in [1e-6, 0.1] s; got '0.1000001'"},
         {K_DURATION, "0", "duration must be in (0, 1e4] s"},
         {K_DURATION, "10000.001", "duration must be in (0, 1e4] s"},
         {K_REST, "-1e-9", "rest must be in [0, 1e4] s"},
@@ -916,6 +992,7 @@ static void test_ranges(void)
                               g_text, len, "must satisfy |x| < plant_max_deflection ('0.005'");
         }
     }
+    test_run_length_and_guards();
     /* ctl_params_check's own rule (not in params.h): reparameterize needs inside_mode = mc. */
     {
         size_t len = with_value(g_text, sizeof g_text, K_INSIDE_MODE, "vs");
