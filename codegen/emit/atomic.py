@@ -1,4 +1,4 @@
-"""Replacing a folder of files as a whole, and a lock against a second writer.
+"""Replacing a folder of files or one file as a whole, and a lock against a second writer.
 
 A generated folder is a set of files that belong together (the C, its headers, the manifest
 that Make takes as the stamp), so it is never updated file by file: the new tree is written
@@ -58,12 +58,30 @@ def recover_tree(destination):
             os.rename(aside, destination)
 
 
+def _sync(path):
+    """Flush a file's or a folder's data and entries to the disk (a rename is only as durable
+    as what it names)."""
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
 def replace_tree(staging, destination):
     """Move the folder ``staging`` to ``destination``, replacing what is there as a whole.
 
-    Both must be on the same file system. ``staging`` is gone afterwards.
+    Both must be on the same file system. ``staging`` is gone afterwards. Its files are flushed
+    to the disk first, so that after a power loss the destination is not a tree of empty files.
     """
     staging, destination = Path(staging), Path(destination)
+    for path in [*staging.iterdir(), staging]:
+        _sync(path)
+    _replace(staging, destination)
+    _sync(destination.parent)
+
+
+def _replace(staging, destination):
     if not destination.exists():
         os.rename(staging, destination)
         return
@@ -91,3 +109,40 @@ def exclusive(lock_file):
             yield
         finally:
             fcntl.flock(f.fileno(), fcntl.LOCK_UN)
+
+
+def write_file(path, write, mode="w"):
+    """Write a file whole or not at all: ``write(f)`` on ``<path>.partial`` (opened with
+    ``mode``, ``"w"`` for UTF-8 text or ``"wb"``), renamed over ``path`` when complete; on any
+    failure (a full disk, an interruption) the partial file is removed and ``path`` is left as
+    it was.
+
+    Raises
+    ------
+    OSError
+        The file cannot be written; its ``filename`` is ``path``.
+    """
+    path = Path(path)
+    partial = path.with_name(path.name + ".partial")
+    try:
+        with open(partial, mode, **({} if "b" in mode else {"encoding": "utf-8"})) as f:
+            write(f)
+        os.rename(partial, path)
+    except OSError as e:
+        partial.unlink(missing_ok=True)
+        raise OSError(e.errno, e.strerror, str(path)) from e
+    except BaseException:
+        partial.unlink(missing_ok=True)
+        raise
+
+
+def write_text(path, text):
+    """Write ``text`` (UTF-8) to ``path`` whole or not at all (:func:`write_file`)."""
+    write_file(path, lambda f: f.write(text))
+
+
+def save_figure(fig, path, **options):
+    """``fig.savefig`` into ``path`` whole or not at all (:func:`write_file`), the format from
+    the file's suffix."""
+    path = Path(path)
+    write_file(path, lambda f: fig.savefig(f, format=path.suffix[1:], **options), mode="wb")

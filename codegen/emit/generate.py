@@ -14,6 +14,7 @@ changes neither.
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import json
 import os
@@ -30,6 +31,7 @@ from ..contract import c_macros, input_layout, output_layout
 from ..derive import derive_model
 from ..derive.control import __doc__ as CONTROL_CONVENTIONS
 from ..derive.symbolic import __doc__ as CONVENTIONS
+from ..errors import ModelError
 from ..model import load_model
 from ..paths import generated_dir, library_path, relative
 from .atomic import exclusive, recover_tree, replace_tree, same_tree
@@ -256,6 +258,10 @@ def require_inputs(source):
     return out
 
 
+#: How CasADi ends the files it generates.
+_CASADI_END = '#ifdef __cplusplus\n} /* extern "C" */\n#endif\n'
+
+
 def write_generated(model, functions, folder):
     """Write the C source, its header, the dimensions header and the manifest into ``folder``."""
     digest = input_hash(model)
@@ -267,6 +273,9 @@ def write_generated(model, functions, folder):
     for suffix in (".c", ".h"):
         path = folder / f"{model.name}{suffix}"
         text = path.read_text()
+        if not text.endswith(_CASADI_END):
+            # CasADi does not report a failed write: a file cut short (a full disk) shows here
+            raise OSError(errno.EIO, "CasADi wrote an incomplete file (is the disk full?)", str(path))
         if suffix == ".c":
             text = require_inputs(text)
             work = work_sizes(text, functions)
@@ -282,6 +291,23 @@ def _temporary_prefix(name):
     return f".tmp-{name}-"
 
 
+def _check_owner(destination, model):
+    """Refuse to replace a folder that holds another model file's generated code, or that is not
+    a generated folder at all (a model copied elsewhere keeps its name, so its default
+    destination is the original's ``generated/<name>/``)."""
+    if not destination.exists() or not any(destination.iterdir()):
+        return
+    try:
+        owner = json.loads((destination / "manifest.json").read_text()).get("model_file")
+    except (OSError, ValueError, AttributeError):
+        raise ModelError(f"{relative(destination)}/ exists and is not a generated folder (no readable "
+                         "manifest.json): move it away first") from None
+    if owner != relative(model.model_file):
+        raise ModelError(f"{relative(destination)}/ holds the code generated from {owner}, not from "
+                         f"{relative(model.model_file)}: give this model its own name (its folder and "
+                         "its name field)")
+
+
 def generate(model_ref, destination=None):
     """Generate the C code of a model.
 
@@ -294,28 +320,38 @@ def generate(model_ref, destination=None):
         generation succeeded; left as it is (the manifest touched) when the new files are the
         same bytes.
 
+    Raises
+    ------
+    ModelError
+        The model is not valid, or ``destination`` holds another model file's generated code or
+        is not a generated folder.
+
     Returns
     -------
     Path
         The output folder.
     """
     model = load_model(model_ref)
-    functions = derive_model(model)
     destination = Path(destination) if destination else generated_dir(model.name)
+    _check_owner(destination, model)
+    functions = derive_model(model)
     parent = destination.parent
     parent.mkdir(parents=True, exist_ok=True)
     with exclusive(parent / f".lock-{destination.name}"):
         recover_tree(destination)
+        _check_owner(destination, model)
         for stale in parent.glob(_temporary_prefix(destination.name) + "*"):  # left by a killed run
             shutil.rmtree(stale, ignore_errors=True)
         staging = Path(tempfile.mkdtemp(dir=parent, prefix=_temporary_prefix(destination.name)))
         try:
             write_generated(model, functions, staging)
+            digest = load_manifest(model.name, staging)["code_digest"]  # not the destination's: a
+            # concurrent run may swap in its own tree as soon as the lock is released
             if same_tree(staging, destination):
                 os.utime(destination / "manifest.json")  # Make's stamp: up to date
             else:
                 replace_tree(staging, destination)
         finally:
             shutil.rmtree(staging, ignore_errors=True)
-    save_functions(functions, cache_folder(model.name, load_manifest(model.name, destination)["code_digest"]))
+    save_functions(functions, cache_folder(model.name, digest))
     return destination
