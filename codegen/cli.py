@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import os
+import signal
 import sys
+from pathlib import Path
 
-from .errors import BridgeError, ModelError
+from .errors import BridgeError, Interrupted, LogError, ModelError
 from .paths import OUT_DIR
 
 OUT_ANALYSIS = OUT_DIR / "analysis" / "analysis.html"
@@ -35,6 +38,19 @@ def _cmd_path_scan(args):
     print(format_table(rows))
 
 
+def count_in(low, high):
+    """An argparse type: an integer in [low, high]."""
+    def parse(text):
+        try:
+            value = int(text)
+        except ValueError:
+            value = None
+        if value is None or not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"expected an integer in [{low}, {high}], got '{text}'")
+        return value
+    return parse
+
+
 def _positive_seconds(text):
     try:
         value = float(text)
@@ -52,15 +68,13 @@ def _cmd_run_scan(args):
 
 
 def _cmd_simulate(args):
-    from .scenario import list_scenarios
+    from .scenario import expand_refs
     from .sim.simulate import run_scenario, summary_table
 
-    refs = []
-    for ref in args.scenarios:
-        refs += list_scenarios(ref) if "/" not in ref else [ref]
-    for ref in refs:
+    for ref in expand_refs(args.scenarios):
         print(f"== simulate {ref}", flush=True)
-        metrics = run_scenario(ref, progress=not args.quiet)
+        metrics = run_scenario(ref, out_dir=args.out, progress=not args.quiet,
+                               allow_large_log=args.allow_large_log)
         print(summary_table(ref, metrics), flush=True)
 
 
@@ -94,7 +108,8 @@ def build_parser():
     p = sub.add_parser("path-scan",
                        help="det A along the model's straight tip path (pseudo-inverse resolution)")
     p.add_argument("model", metavar="MODEL")
-    p.add_argument("--samples", type=int, default=11, help="rows of the table (default: 11)")
+    p.add_argument("--samples", type=count_in(2, 4001), default=11,
+                   help="rows of the table, 2 to 4001 (default: 11)")
     p.set_defaults(run=_cmd_path_scan)
 
     p = sub.add_parser("run-scan",
@@ -106,6 +121,9 @@ def build_parser():
     p.add_argument("scenarios", nargs="+", metavar="SCENARIO",
                    help="<model>/<name> (models/<model>/scenarios/<name>.toml), or <model> for all")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--out", type=Path, default=OUT_DIR, help="output folder (default: out/); logs in <out>/<model>/")
+    p.add_argument("--allow-large-log", action="store_true",
+                   help="run even when the log would exceed the SIL's limit (fbm_sil --help states it)")
     p.set_defaults(run=_cmd_simulate)
 
     p = sub.add_parser("report", help="figures and out/report.html from the logs of the paper's scenarios and the versions of Sim. B")
@@ -116,14 +134,46 @@ def build_parser():
     return parser
 
 
+def _raise_interrupted(signum, frame):
+    raise Interrupted(signum)
+
+
+def _os_error(e):
+    what = e.strerror or str(e)
+    return f"{what}: {e.filename}" if e.filename else what
+
+
 def main(argv=None):
-    """Entry point of the ``fbm`` console script; returns the exit status."""
+    """Entry point of the ``fbm`` console script; returns the exit status.
+
+    Every failure is one line on standard error and a non-zero status: 1 for bad input, a
+    missing or stale build, a failed run or an unwritable output (a full disk), 128 + the
+    signal's number for SIGINT (Ctrl-C), SIGTERM and SIGHUP (what a command was writing is
+    removed first), 70 for an internal error (a bug: ``FBM_TRACEBACK=1`` shows its traceback).
+    """
     args = build_parser().parse_args(argv)
+    for signum in (signal.SIGTERM, signal.SIGHUP):
+        signal.signal(signum, _raise_interrupted)
     try:
         args.run(args)
-    except (ModelError, BridgeError, FileNotFoundError) as e:
+    except (ModelError, BridgeError, LogError) as e:
         print(f"fbm: error: {e}", file=sys.stderr)
         return 1
+    except OSError as e:
+        print(f"fbm: error: {_os_error(e)}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("fbm: interrupted", file=sys.stderr)
+        return 128 + signal.SIGINT
+    except Interrupted as e:
+        print(f"fbm: stopped by {signal.Signals(e.signum).name}", file=sys.stderr)
+        return 128 + e.signum
+    except Exception as e:  # a bug: one line, unless asked for the traceback
+        if os.environ.get("FBM_TRACEBACK"):
+            raise
+        print(f"fbm: internal error: {type(e).__name__}: {e} (set FBM_TRACEBACK=1 to see where)",
+              file=sys.stderr)
+        return 70
     return 0
 
 

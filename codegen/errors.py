@@ -27,3 +27,16 @@ class BridgeError(RuntimeError):
 
 class LogError(ValueError):
     """A run's log is incomplete, mixed with another run's, or written by other generated code."""
+
+
+class BuildError(BridgeError):
+    """A model's built executable is missing, was built from other inputs, or failed on a run."""
+
+
+class Interrupted(BaseException):
+    """A signal (SIGTERM, SIGHUP) asked the command to stop; like KeyboardInterrupt, not an error
+    of the input, so not an Exception."""
+
+    def __init__(self, signum):
+        super().__init__(signum)
+        self.signum = signum

@@ -860,18 +860,24 @@ static void msg_missing(msg_t *m, const key_def_t *k)
     msg_str(m, ")");
 }
 
+/* "<key> ('<its value>' at line M); got " */
+static void msg_other_key(msg_t *m, const parse_book_t *book, key_id_t key)
+{
+    msg_str(m, KEYS[key].name);
+    msg_str(m, " (");
+    msg_quote(m, book->values[key].p, book->values[key].n);
+    msg_str(m, " at line ");
+    msg_size(m, book->seen[key]);
+    msg_str(m, "); got ");
+}
+
 /* "line N: <hi> must be > <lo> ('<lo value>' at line M); got '<hi value>'" */
 static void msg_order(msg_t *m, const parse_book_t *book, key_id_t hi, key_id_t lo, const char *relation)
 {
     msg_line(m, book->seen[hi]);
     msg_str(m, KEYS[hi].name);
     msg_str(m, relation);
-    msg_str(m, KEYS[lo].name);
-    msg_str(m, " (");
-    msg_quote(m, book->values[lo].p, book->values[lo].n);
-    msg_str(m, " at line ");
-    msg_size(m, book->seen[lo]);
-    msg_str(m, "); got ");
+    msg_other_key(m, book, lo);
     msg_quote(m, book->values[hi].p, book->values[hi].n);
 }
 
@@ -887,12 +893,7 @@ static int check_initial(msg_t *m, const sil_params_t *p, const parse_book_t *bo
             msg_line(m, book->seen[K_INITIAL_DEFLECTION]);
             msg_value_ref(m, &KEYS[K_INITIAL_DEFLECTION], i);
             msg_str(m, " must satisfy |x| < ");
-            msg_str(m, KEYS[bound_key].name);
-            msg_str(m, " (");
-            msg_quote(m, book->values[bound_key].p, book->values[bound_key].n);
-            msg_str(m, " at line ");
-            msg_size(m, book->seen[bound_key]);
-            msg_str(m, "); got ");
+            msg_other_key(m, book, bound_key);
             msg_quote(m, tok.p, tok.n);
             return -1;
         }

@@ -13,7 +13,8 @@
  * names. The JSON names its CSV, its size and its CRC-32, so a pair mixed by a kill between the
  * two renames is detected by the reader (codegen/logs.py). SIGINT, SIGTERM, SIGHUP and SIGPIPE
  * (the reader of the progress lines is gone) stop the run at the next step: the partial files
- * are removed and the process ends by the same signal. A breakdown of the plant is a result: the
+ * are removed and the process ends by the same signal; SIGXFSZ is ignored, so a file-size limit
+ * is a write error like a full disk. A breakdown of the plant is a result: the
  * run stops, the logs are written with the time and the reason, and the exit status is 0.
  * Exit status: 0 run done, 2 usage or parameter error, 3 I/O error, 4 controller set-up error. */
 #define _POSIX_C_SOURCE 199309L /* clock_gettime, sigaction: this executable is the host side */
@@ -53,6 +54,7 @@ static void catch_signals(void)
     for (i = 0u; i < sizeof SIGNALS / sizeof SIGNALS[0]; ++i) {
         (void)sigaction(SIGNALS[i], &sa, NULL);
     }
+    (void)signal(SIGXFSZ, SIG_IGN); /* a file-size limit is a write error (exit 3), not a crash */
 }
 
 static const double Q_REST[FBM_NV] = FBM_Q_REST;

@@ -133,3 +133,42 @@ class NumericReference:
         pin.framesForwardKinematics(self.pm, self.data, q)
         b, e = self.data.oMf[self.base], self.data.oMf[self.ee]
         return b.rotation.T @ (e.translation - b.translation)
+
+
+#: ``fbm`` in a fresh process, with some of ``codegen.paths``'s folders replaced first
+#: (``NAME=PATH`` arguments before ``--``): a command run as a user runs it, on copies.
+_FBM = """
+import sys
+from pathlib import Path
+import codegen.paths as paths
+split = sys.argv.index("--")
+for name, value in (a.split("=", 1) for a in sys.argv[1:split]):
+    setattr(paths, name, Path(value))
+from codegen.cli import main
+sys.exit(main(sys.argv[split + 1:]))
+"""
+
+
+def fbm_command(args, **folders):
+    """The command line of ``fbm ARGS`` in a fresh Python, with ``codegen.paths`` folders
+    replaced (``MODELS_DIR=...``, ``GENERATED_DIR=...``)."""
+    import sys
+
+    return [sys.executable, "-c", _FBM, *(f"{k}={v}" for k, v in folders.items()), "--", *map(str, args)]
+
+
+def linked_model(folder, name="planar3"):
+    """A model folder ``folder/<name>`` whose model file and URDF are links to the shipped ones
+    (so its input hash is theirs: the built executable accepts it) and whose ``scenarios/`` is
+    a copy, free to change. Returns the folder."""
+    from codegen.paths import MODELS_DIR
+
+    shipped = MODELS_DIR / name
+    target = Path(folder) / name
+    (target / "scenarios").mkdir(parents=True)
+    for path in shipped.iterdir():
+        if path.is_file():
+            (target / path.name).symlink_to(path)
+    for path in (shipped / "scenarios").glob("*.toml"):
+        (target / "scenarios" / path.name).write_bytes(path.read_bytes())
+    return target

@@ -13,6 +13,7 @@ import numpy as np
 
 from . import lmi, plots
 from ..contract import MODES, gain_slices
+from ..emit.atomic import write_text
 from ..paths import OUT_DIR
 from .linear import closed_loop
 from .modal import GROUPS, MARGINAL_REL, modal_analysis
@@ -22,11 +23,25 @@ from .points import DEFAULT_POINTS, Points, first_exit_row, select_rows, switchi
 DEFAULT_ZETA_MIN = 0.01
 
 
+def _finite(sys):
+    """Whether a linearisation is finite (gains such as ``kp = 1e308`` overflow it)."""
+    return bool(np.isfinite(sys.A).all() and np.isfinite(sys.B).all())
+
+
+def _linearize(loop, *args, **kwargs):
+    """:meth:`ClosedLoop.linearize`, quietly: an overflow shows as a loop that is not finite."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        return loop.linearize(*args, **kwargs)
+
+
 def _point_record(loop, op, gains, zeta_min):
+    """The frozen loops of every mode at a point; ``None`` where one is not finite."""
     rec = {"t": op.t, "row": op.row, "mode": op.mode, "detA": op.detA,
            "beta": (1.0 / op.detA) if op.detA != 0 else None, "modes": {}}
     for mode in MODES:
-        sys, info = loop.linearize(mode, op.q, op.v, op.ref, op.mom_hold, gains, op.vdot_b, details=True)
+        sys, info = _linearize(loop, mode, op.q, op.v, op.ref, op.mom_hold, gains, op.vdot_b, details=True)
+        if not _finite(sys):
+            return None
         modal = modal_analysis(sys, info["coordinates"], loop.k)
         w, tol = modal["poles"], modal["marginal_tol"]
         by_group = {g: max((float(w[i].real) for i in range(len(w)) if modal["group"][i] == g),
@@ -62,7 +77,10 @@ def _self_motion_record(loop, op, gains, kl, row, exit_row):
             continue
         g = np.array(gains, float)
         g[k_l] = value
-        sys, info = loop.linearize("vs", op.q, op.v, op.ref, op.mom_hold, g, op.vdot_b, details=True)
+        sys, info = _linearize(loop, "vs", op.q, op.v, op.ref, op.mom_hold, g, op.vdot_b, details=True)
+        if not _finite(sys):
+            rec[key] = None
+            continue
         modal = modal_analysis(sys, info["coordinates"], loop.k)
         w = modal["poles"]
         rec[key] = max((float(w[i].real) for i in range(len(w)) if modal["group"][i] == "self"), default=None)
@@ -169,11 +187,14 @@ def _bode_points(points, run, bode_times):
 def _switching_record(loop, before, after, gains, from_mode, to_mode, rates):
     """The LMI of the two modes at a switch: the mode left frozen at the last row it ran
     (``before``, where the supervisor decided), the mode entered at the first row it runs
-    (``after``), each with its own reference and held momentum."""
+    (``after``), each with its own reference and held momentum; ``None`` where a loop is not
+    finite."""
     started = time.perf_counter()
     A, per_mode = {}, {}
     for mode, op in ((from_mode, before), (to_mode, after)):
-        sys, info = loop.linearize(mode, op.q, op.v, op.ref, op.mom_hold, gains, op.vdot_b, details=True)
+        sys, info = _linearize(loop, mode, op.q, op.v, op.ref, op.mom_hold, gains, op.vdot_b, details=True)
+        if not _finite(sys):
+            return None
         modal = modal_analysis(sys, info["coordinates"], loop.k)
         w = modal["poles"]
         i = int(np.argmax(w.real))
@@ -271,6 +292,8 @@ def _switching_points(loop, pts, run, gains, rates):
         if row - 1 not in valid or row not in valid:
             continue
         rec = _switching_record(loop, pts[row - 1], pts[row], gains(row), from_mode, to_mode, rates)
+        if rec is None:
+            continue
         rec["kind"] = "entry" if from_mode == "vs" else "exit"
         out.append(rec)
     return out
@@ -333,8 +356,9 @@ def analyze(ref, out_dir=OUT_DIR, *, log_dir=None, points=DEFAULT_POINTS, bode_t
         g[k_l] = pts.kl[row]
         return g
 
-    rows = select_rows(run, points)
-    recs = [_point_record(loop, pts[r], gains(r), zeta_min) for r in rows]
+    selected = select_rows(run, points)
+    recs = [rec for rec in (_point_record(loop, pts[r], gains(r), zeta_min) for r in selected) if rec is not None]
+    rows = [rec["row"] for rec in recs]
     kl = scenario.params["kl"] if scenario.params["kl"] > 0 else None
     exit_row = first_exit_row(run)
     self_motion = [_self_motion_record(loop, pts[r], gains(r), kl, r, exit_row) for r in rows]
@@ -354,9 +378,12 @@ def analyze(ref, out_dir=OUT_DIR, *, log_dir=None, points=DEFAULT_POINTS, bode_t
         "bode": _frequency_responses(recs, run, bode_times, model.k),
         "switching": _switching_points(loop, pts, run, gains, rates),
     }
-    if not recs:
+    if not len(selected):
         result["note"] = ("no step of the log has the law's own outputs (the run failed at its start): "
                           "nothing to linearise")
+    elif len(recs) < len(selected):
+        result["note"] = (f"{len(selected) - len(recs)} of {len(selected)} points left out: the linearised loop "
+                          "is not finite there (gains or states beyond the range of a double)")
     folder = out_dir / "analysis" / model.name
     folder.mkdir(parents=True, exist_ok=True)
     if figures and recs:
@@ -364,6 +391,6 @@ def analyze(ref, out_dir=OUT_DIR, *, log_dir=None, points=DEFAULT_POINTS, bode_t
     result["seconds"] = time.perf_counter() - started
     result = _jsonable(result)
     path = folder / f"{scenario.name}.json"
-    path.write_text(json.dumps(result, separators=(",", ":")) + "\n")
+    write_text(path, json.dumps(result, separators=(",", ":")) + "\n")
     result["json_file"] = str(path)
     return result

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import argparse
+import math
 from pathlib import Path
 
+from ..cli import count_in
 from ..contract import MODES
 from ..paths import OUT_DIR
 from .along_run import DEFAULT_ZETA_MIN, analyze
@@ -48,17 +51,14 @@ def _cmd_analyze(args):
 
     from ..errors import LogError
     from ..paths import REPO_ROOT, relative
-    from ..scenario import list_scenarios
+    from ..scenario import expand_refs
 
     def show(path):
         path = Path(path).resolve()
         return relative(path) if path.is_relative_to(REPO_ROOT) else str(path)
 
-    refs = []
-    for ref in args.scenarios:
-        refs += list_scenarios(ref) if "/" not in ref else [ref]
     results = []
-    for ref in refs:
+    for ref in expand_refs(args.scenarios):
         print(f"== analyze {ref}", flush=True)
         try:
             result = analyze(ref, args.out, log_dir=args.logs, points=args.points, bode_times=args.bode_times,
@@ -72,6 +72,16 @@ def _cmd_analyze(args):
     print(f"report: {show(write_index(results, args.out))}")
 
 
+def _finite(text):
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got '{text}'")
+    return value
+
+
 def add_parser(subparsers):
     """Add the ``analyze`` subcommand to ``fbm``'s subparsers; returns the parser."""
     p = subparsers.add_parser(
@@ -79,11 +89,12 @@ def add_parser(subparsers):
                         "out/analysis/")
     p.add_argument("scenarios", nargs="+", metavar="SCENARIO",
                    help="<model>/<name> (a scenario with a log in out/), or <model> for all its scenarios")
-    p.add_argument("--points", type=int, default=DEFAULT_POINTS,
-                   help=f"points frozen evenly along the run, more near switches (default: {DEFAULT_POINTS})")
-    p.add_argument("--bode-times", type=float, nargs="+", metavar="T",
+    p.add_argument("--points", type=count_in(2, 100000), default=DEFAULT_POINTS,
+                   help=f"points frozen evenly along the run, more near switches, 2 to 100000 "
+                        f"(default: {DEFAULT_POINTS})")
+    p.add_argument("--bode-times", type=_finite, nargs="+", metavar="T",
                    help="times of the frequency responses (default: start, before each switch, min |det A|)")
-    p.add_argument("--zeta-min", type=float, default=DEFAULT_ZETA_MIN,
+    p.add_argument("--zeta-min", type=_finite, default=DEFAULT_ZETA_MIN,
                    help=f"damping ratio below which a base mode is poorly damped (default: {DEFAULT_ZETA_MIN})")
     p.add_argument("--rates", choices=("auto", "always", "never"), default="auto",
                    help="bisect for the best common decay rate at the switches (default: auto)")

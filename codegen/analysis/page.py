@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 
 from ..contract import MODES
+from ..emit.atomic import write_text
 from ..paths import OUT_DIR
 
 def _fmt(x, spec=".3g"):
@@ -110,5 +111,5 @@ def write_index(results, out_dir=OUT_DIR):
     body += [_scenario_html(r) for r in seen.values()]
     body.append("</body></html>")
     path = folder / "analysis.html"
-    path.write_text("\n".join(body) + "\n")
+    write_text(path, "\n".join(body) + "\n")
     return path

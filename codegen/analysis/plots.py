@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from ..contract import MODES
+from ..emit.atomic import save_figure
 
 _MODE_STYLE = {"vs": {"color": "tab:blue"}, "vs_off": {"color": "tab:orange"}, "mc": {"color": "tab:green"}}
 _GROUP_MARKER = {"base": "o", "tip": "^", "self": "s"}
@@ -25,8 +26,8 @@ def _save(fig, stem):
     plt = _plt()
     stem = Path(stem)
     stem.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(stem.with_suffix(".png"), dpi=110)
-    fig.savefig(stem.with_suffix(".svg"))
+    save_figure(fig, stem.with_suffix(".png"), dpi=110)
+    save_figure(fig, stem.with_suffix(".svg"))
     plt.close(fig)
     return stem.with_suffix(".png")
 

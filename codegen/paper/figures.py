@@ -8,6 +8,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first)
 import numpy as np  # noqa: E402
 
+from ..emit.atomic import save_figure  # noqa: E402
 from ..emit.compiled import load_compiled  # noqa: E402
 from ..model import load_model  # noqa: E402
 
@@ -173,7 +174,7 @@ def save(fig, path_stem):
     """Write ``<stem>.png`` and ``<stem>.svg``; return the PNG path."""
     path_stem.parent.mkdir(parents=True, exist_ok=True)
     png = path_stem.with_suffix(".png")
-    fig.savefig(png, dpi=110)
-    fig.savefig(path_stem.with_suffix(".svg"))
+    save_figure(fig, png, dpi=110)
+    save_figure(fig, path_stem.with_suffix(".svg"))
     plt.close(fig)
     return png

@@ -11,6 +11,7 @@ import pinocchio as pin
 from .. import __version__
 from . import figures
 from . import outcomes
+from ..emit.atomic import write_text
 from ..logs import load_run
 from ..paths import OUT_DIR, relative
 from ..scenario import load_scenario
@@ -146,5 +147,5 @@ def write_report(out_dir=OUT_DIR, analysis=None):
                      f"LMI: <a href='{link}'>{link}</a></p>")
     parts.append(f"<p>Logs: {', '.join(relative(out_dir / (r + '.csv')) for r in SCENARIOS)}.</p></body></html>")
     path = out_dir / "report.html"
-    path.write_text("\n".join(parts) + "\n")
+    write_text(path, "\n".join(parts) + "\n")
     return path, results

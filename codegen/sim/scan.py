@@ -14,10 +14,13 @@ import numpy as np
 
 from ..emit.compiled import load_compiled
 from ..contract import MODES
+from ..errors import ParameterError
 from ..logs import OUT_DIR, load_run
 from ..model import load_model
 
 _STEPS = 4000
+#: The most rows of a run's table.
+MAX_ROWS = 100000
 
 
 def _rotation_log(R):
@@ -104,8 +107,11 @@ def scan_run(ref, every=1.0, out_dir=OUT_DIR):
         ``self_share`` (its share of ``|qdot|``).
     """
     if not every > 0.0:
-        raise ValueError(f"every must be a positive number of seconds, got {every}")
+        raise ParameterError(f"every must be a positive number of seconds, got {every}")
     run = load_run(ref, out_dir)
+    if run.t[-1] / every > MAX_ROWS:
+        raise ParameterError(f"rows every {every} s over the {run.t[-1]} s of {ref} would be more than "
+                             f"{MAX_ROWS}; give a longer --every")
     model = load_model(ref.split("/")[0])
     f = load_compiled(model.name)
     t, q, v, mode = run["t"], run.stack("q"), run.stack("v"), run["mode"]

@@ -3,12 +3,17 @@
 from __future__ import annotations
 
 import json
+import signal
 import subprocess
 import sys
 
-from ..errors import BridgeError
+from ..emit.atomic import write_text
+from ..errors import BuildError
 from ..paths import BUILD_DIR, OUT_DIR, relative
 from ..scenario import load_scenario, render_params
+
+#: Seconds the SIL is given to remove its partial logs after being asked to stop.
+STOP_TIMEOUT = 10.0
 
 
 def sil_executable(model_name):
@@ -16,12 +21,95 @@ def sil_executable(model_name):
     return BUILD_DIR / model_name / "fbm_sil"
 
 
+def describe(exe):
+    """What a SIL executable was built from (``fbm_sil --describe``): ``model``, ``input_hash``
+    and ``code_digest``, as a dict."""
+    try:
+        result = subprocess.run([str(exe), "--describe"], capture_output=True, text=True, timeout=60)
+    except OSError as e:
+        raise BuildError(f"{relative(exe)} cannot be run ({e.strerror}): run `make runtime`") from e
+    pairs = [line.split(" ", 1) for line in result.stdout.splitlines() if " " in line]
+    info = dict(pairs)
+    if result.returncode != 0 or not {"model", "input_hash", "code_digest"} <= set(info):
+        raise BuildError(f"{relative(exe)} does not describe its build (an older runtime): run `make runtime`")
+    return info
+
+
+def check_build(exe, model):
+    """Refuse an executable that is missing or was built from other inputs than ``model`` has now.
+
+    Raises
+    ------
+    BuildError
+        Not built; built for another model; built from another model file, URDF or tool versions
+        (the input hash); or from other generated code than ``generated/<model>/`` holds (the
+        code digest). Each message ends with the command that fixes it.
+    """
+    from ..emit.compiled import load_manifest
+    from ..emit.generate import input_hash
+
+    if not exe.is_file():
+        raise BuildError(f"{relative(exe)} is not built: run `make runtime`")
+    info = describe(exe)
+    if info["model"] != model.name:
+        raise BuildError(f"{relative(exe)} is built for model {info['model']!r}, not {model.name!r}: run `make runtime`")
+    if info["input_hash"] != input_hash(model):
+        raise BuildError(f"{relative(exe)} was built before the last change of {relative(model.model_file)}, "
+                         f"{model.urdf.name} or the tools (its input hash differs): run `make runtime`")
+    try:
+        code = load_manifest(model.name)["code_digest"]
+    except (FileNotFoundError, KeyError, ValueError):
+        code = None
+    if info["code_digest"] != code:
+        raise BuildError(f"{relative(exe)} was built from other generated code than generated/{model.name}/ "
+                         "holds now: run `make runtime`")
+
+
 def _progress_bar(fraction, width=40):
     filled = int(round(fraction * width))
     return f"\r  [{'#' * filled}{'.' * (width - filled)}] {100 * fraction:5.1f} %"
 
 
-def run_scenario(ref, out_dir=OUT_DIR, progress=True):
+def _log_files(prefix):
+    return [prefix.with_name(prefix.name + suffix) for suffix in (".csv", ".json")]
+
+
+def _stop(proc, prefix):
+    """Stop the SIL (it removes its partial logs on SIGTERM) and remove whatever it left."""
+    if proc.poll() is None:
+        proc.terminate()
+        try:
+            proc.wait(timeout=STOP_TIMEOUT)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+    for log in _log_files(prefix):
+        log.with_name(log.name + ".partial").unlink(missing_ok=True)
+
+
+def _run_sil(argv, prefix, progress):
+    """Run the SIL, drawing its progress; (exit status, standard error). Interrupted (Ctrl-C,
+    SIGTERM), it stops the SIL and leaves no partial log."""
+    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    drawn = False
+    try:
+        for line in proc.stdout:
+            if line.startswith("progress ") and progress:
+                sys.stderr.write(_progress_bar(float(line.split()[1])))
+                sys.stderr.flush()
+                drawn = True
+        stderr = proc.stderr.read()
+        proc.wait()
+    except BaseException:
+        _stop(proc, prefix)
+        raise
+    finally:
+        if drawn:
+            sys.stderr.write("\n")
+    return proc.returncode, stderr
+
+
+def run_scenario(ref, out_dir=OUT_DIR, progress=True, allow_large_log=False):
     """Render a scenario's parameter file, run it, and return its metrics.
 
     Parameters
@@ -32,6 +120,8 @@ def run_scenario(ref, out_dir=OUT_DIR, progress=True):
         Logs go to ``out_dir/<model>/<name>.csv`` and ``.json``.
     progress : bool
         Draw a progress bar on standard error.
+    allow_large_log : bool
+        Run even when the log would be larger than the SIL's limit (``fbm_sil --help``).
 
     Returns
     -------
@@ -40,33 +130,28 @@ def run_scenario(ref, out_dir=OUT_DIR, progress=True):
 
     Raises
     ------
-    BridgeError
-        The executable is not built, or it refused the parameters or failed.
+    BuildError
+        The executable is not built or stale (:func:`check_build`), or it refused the
+        parameters or failed; the previous logs are then left as they were.
+    OSError
+        The parameter file cannot be written (its partial file is removed).
     """
     scenario = load_scenario(ref)
     exe = sil_executable(scenario.model.name)
-    if not exe.is_file():
-        raise BridgeError(f"{exe} is not built; run `make runtime`")
+    check_build(exe, scenario.model)
     folder = out_dir / scenario.model.name
     folder.mkdir(parents=True, exist_ok=True)
     params_file = folder / f"{scenario.name}.params"
-    params_file.write_text(render_params(scenario))
+    write_text(params_file, render_params(scenario))
     prefix = folder / scenario.name
-    proc = subprocess.Popen([str(exe), str(params_file), str(prefix)], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
-    for line in proc.stdout:
-        if line.startswith("progress ") and progress:
-            sys.stderr.write(_progress_bar(float(line.split()[1])))
-            sys.stderr.flush()
-    stderr = proc.stderr.read()
-    proc.wait()
-    if progress:
-        sys.stderr.write("\n")
-    if proc.returncode != 0:
-        raise BridgeError(f"{exe.name} failed on {ref} (exit {proc.returncode}): {stderr.strip()}")
-    metrics = json.loads(prefix.with_suffix(".json").read_text())
-    metrics.update(log=str(prefix.with_suffix(".csv")), metrics_file=str(prefix.with_suffix(".json")),
-                   params_file=str(params_file))
+    argv = [str(exe)] + (["--allow-large-log"] if allow_large_log else []) + [str(params_file), str(prefix)]
+    status, stderr = _run_sil(argv, prefix, progress)
+    if status != 0:
+        how = f"exit {status}" if status > 0 else f"killed by {signal.Signals(-status).name}"
+        raise BuildError(f"{exe.name} failed on {ref} ({how}): {stderr.strip()}")
+    csv, meta = _log_files(prefix)
+    metrics = json.loads(meta.read_text())
+    metrics.update(log=str(csv), metrics_file=str(meta), params_file=str(params_file))
     return metrics
 
 
