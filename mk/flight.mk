@@ -226,7 +226,7 @@ build/$(1)/flight/runs/%.ok: build/$(1)/flight/san/fbm_sil build/$(1)/flight/hos
 	set -o pipefail; $(SAN_ENV) build/$(1)/flight/san/fbm_sil build/$(1)/flight/params/$$*.params $$(@D)/$$*/san1 | tail -n 1
 	$(SAN_ENV) build/$(1)/flight/san/fbm_sil build/$(1)/flight/params/$$*.params $$(@D)/$$*/san2 >/dev/null
 	cmp $$(@D)/$$*/san1.csv $$(@D)/$$*/san2.csv
-	diff <(grep -v wall_time $$(@D)/$$*/san1.json) <(grep -v wall_time $$(@D)/$$*/san2.json)
+	diff <(grep -v -e wall_time -e '"csv":' $$(@D)/$$*/san1.json) <(grep -v -e wall_time -e '"csv":' $$(@D)/$$*/san2.json)
 	set -o pipefail; $(VALGRIND) build/$(1)/flight/host-sil/fbm_sil build/$(1)/flight/params/$$*.short.params $$(@D)/$$*/vg | tail -n 1
 	$(SAN_ENV) build/$(1)/flight/san/fbm_sil build/$(1)/flight/params/$$*.short.params $$(@D)/$$*/san_short >/dev/null
 	cmp $$(@D)/$$*/vg.csv $$(@D)/$$*/san_short.csv

@@ -9,8 +9,9 @@ code of one model). The script fails (exit 1) when
 
   - a frame of the .su files is not `static` (`dynamic` or `dynamic,bounded`);
   - the call graph has a cycle (recursion, direct or through other functions);
-  - an indirect call is made outside genfn.c's genfn_call and genfn_check (the only function
-    pointer calls of the runtime: the descriptors of the generated functions);
+  - an indirect call is made outside genfn.c's genfn_call, genfn_check, genfn_check_layout and
+    sizes_match (the only function pointer calls of the runtime: the descriptors of the
+    generated functions);
   - an entry reaches an external function that does not match --allow-external (by default
     the C99 <math.h> functions and memcpy/memset/memmove; the frames of these library
     functions are not known to GCC and are not counted);
@@ -18,10 +19,11 @@ code of one model). The script fails (exit 1) when
 
 Indirect calls are resolved with the descriptors GENFN(term) written in the given source
 files (ctl.c for ctl_step): genfn_call may call PREFIX<term>, genfn_check PREFIX<term>_work,
-PREFIX<term>_sparsity_out and PREFIX<term>_n_out. The worst depth of an entry is the largest
-sum of frames along a call path from it (frames as GCC reports them; on x86-64 a frame
-includes the return address, and a leaf may use 128 bytes below the stack pointer that its
-frame does not count: --red-zone 128 adds them).
+PREFIX<term>_sparsity_out and PREFIX<term>_n_out, genfn_check_layout PREFIX<term>_n_in and
+PREFIX<term>_n_out, sizes_match PREFIX<term>_sparsity_in and PREFIX<term>_sparsity_out. The
+worst depth of an entry is the largest sum of frames along a call path from it (frames as GCC
+reports them; on x86-64 a frame includes the return address, and a leaf may use 128 bytes
+below the stack pointer that its frame does not count: --red-zone 128 adds them).
 """
 
 from __future__ import annotations
@@ -36,7 +38,7 @@ EDGE = re.compile(r'^edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"')
 FRAME = re.compile(r"(\d+) bytes \(([a-z,]+)\)")
 GENFN = re.compile(r"\bGENFN\((\w+)\)")
 INDIRECT = "__indirect_call"
-INDIRECT_CALLERS = ("genfn_call", "genfn_check")
+INDIRECT_CALLERS = ("genfn_call", "genfn_check", "genfn_check_layout", "genfn.c:sizes_match")
 MATH = ("acos asin atan atan2 cos sin tan cosh sinh tanh exp frexp ldexp log log10 modf pow "
         "sqrt ceil fabs floor fmod sincos exp2 expm1 log1p log2 cbrt hypot fmin fmax fma "
         "round trunc copysign").split()
@@ -110,6 +112,8 @@ def resolve(edges, prefix: str, terms: list[str]):
     targets = {
         "genfn_call": {prefix + t for t in terms},
         "genfn_check": {prefix + t + s for t in terms for s in ("_work", "_sparsity_out", "_n_out")},
+        "genfn_check_layout": {prefix + t + s for t in terms for s in ("_n_in", "_n_out")},
+        "genfn.c:sizes_match": {prefix + t + s for t in terms for s in ("_sparsity_in", "_sparsity_out")},
     }
     graph: dict[str, set[str]] = {}
     for src, dsts in edges.items():
@@ -117,7 +121,7 @@ def resolve(edges, prefix: str, terms: list[str]):
         for dst in dsts:
             if dst == INDIRECT:
                 if short(src) not in INDIRECT_CALLERS:
-                    raise CheckError(f"indirect call in {short(src)}: only genfn_call and genfn_check "
+                    raise CheckError(f"indirect call in {short(src)}: only {', '.join(INDIRECT_CALLERS)} "
                                      "may call through a pointer")
                 out |= targets[short(src)]
             else:
