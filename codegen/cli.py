@@ -121,9 +121,10 @@ def build_parser():
     p.add_argument("scenarios", nargs="+", metavar="SCENARIO",
                    help="<model>/<name> (models/<model>/scenarios/<name>.toml), or <model> for all")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.add_argument("--out", type=Path, default=OUT_DIR, help="output folder (default: out/); logs in <out>/<model>/")
+    p.add_argument("--out", type=Path, default=OUT_DIR, metavar="DIR",
+                   help="output folder (default: out/); logs in DIR/<model>/")
     p.add_argument("--allow-large-log", action="store_true",
-                   help="run even when the log would exceed the SIL's limit (fbm_sil --help states it)")
+                   help="run even when the log could exceed 1e9 bytes (fbm_sil's estimate from above)")
     p.set_defaults(run=_cmd_simulate)
 
     p = sub.add_parser("report", help="figures and out/report.html from the logs of the paper's scenarios and the versions of Sim. B")
@@ -151,10 +152,10 @@ def main(argv=None):
     signal's number for SIGINT (Ctrl-C), SIGTERM and SIGHUP (what a command was writing is
     removed first), 70 for an internal error (a bug: ``FBM_TRACEBACK=1`` shows its traceback).
     """
-    args = build_parser().parse_args(argv)
     for signum in (signal.SIGTERM, signal.SIGHUP):
         signal.signal(signum, _raise_interrupted)
     try:
+        args = build_parser().parse_args(argv)
         args.run(args)
     except (ModelError, BridgeError, LogError) as e:
         print(f"fbm: error: {e}", file=sys.stderr)

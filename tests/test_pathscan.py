@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from codegen.errors import ParameterError
 from codegen.model import load_model
 from codegen.logs import load_run
 from codegen.sim.scan import format_run_table, format_table, scan_path, scan_run
@@ -71,3 +72,9 @@ def test_run_scan_refuses_a_missing_log_and_a_bad_interval(tmp_path):
         scan_run("jemrms_sfa/sim_b", out_dir=tmp_path)
     with pytest.raises(ValueError, match="positive"):
         scan_run("jemrms_sfa/sim_b", every=0.0, out_dir=tmp_path)
+
+
+def test_run_scan_refuses_an_interval_that_makes_too_many_rows(scenario_out):
+    # 1e-300 s between rows of a 10 s run: an array of 1e301 times, not a table
+    with pytest.raises(ParameterError, match="would be more than 100000; give a longer --every"):
+        scan_run("planar3/slow_vs_off", every=1e-300, out_dir=scenario_out)
