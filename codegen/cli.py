@@ -144,6 +144,11 @@ def _os_error(e):
     return f"{what}: {e.filename}" if e.filename else what
 
 
+def _one_line(text):
+    """A message of several lines (a tool's standard error quoted in it) as one line."""
+    return "; ".join(part.strip() for part in str(text).splitlines() if part.strip())
+
+
 def main(argv=None):
     """Entry point of the ``fbm`` console script; returns the exit status.
 
@@ -158,10 +163,10 @@ def main(argv=None):
         args = build_parser().parse_args(argv)
         args.run(args)
     except (ModelError, BridgeError, LogError) as e:
-        print(f"fbm: error: {e}", file=sys.stderr)
+        print(f"fbm: error: {_one_line(e)}", file=sys.stderr)
         return 1
     except OSError as e:
-        print(f"fbm: error: {_os_error(e)}", file=sys.stderr)
+        print(f"fbm: error: {_one_line(_os_error(e))}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print("fbm: interrupted", file=sys.stderr)
@@ -172,7 +177,7 @@ def main(argv=None):
     except Exception as e:  # a bug: one line, unless asked for the traceback
         if os.environ.get("FBM_TRACEBACK"):
             raise
-        print(f"fbm: internal error: {type(e).__name__}: {e} (set FBM_TRACEBACK=1 to see where)",
+        print(f"fbm: internal error: {type(e).__name__}: {_one_line(e)} (set FBM_TRACEBACK=1 to see where)",
               file=sys.stderr)
         return 70
     return 0

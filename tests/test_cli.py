@@ -16,6 +16,7 @@ from pathlib import Path
 import pytest
 
 from codegen.cli import build_parser, main
+from codegen.errors import BridgeError
 from codegen.logs import load_run
 from codegen.paths import GENERATED_DIR, MODELS_DIR
 from codegen.sim.simulate import sil_executable
@@ -71,6 +72,8 @@ def test_bad_options_are_refused_by_the_parser(capsys, argv, needle):
 @pytest.mark.parametrize("exception,status,needle", [
     (OSError(28, "No space left on device", "out/planar3/x.params"), 1,
      "fbm: error: No space left on device: out/planar3/x.params"),
+    (BridgeError("the bridge failed on x.urdf (exit 1): Error: a\n  at line 3\n"), 1,
+     "fbm: error: the bridge failed on x.urdf (exit 1): Error: a; at line 3"),
     (KeyboardInterrupt(), 130, "fbm: interrupted"),
     (TypeError("a bug"), 70, "fbm: internal error: TypeError: a bug (set FBM_TRACEBACK=1 to see where)"),
 ])
@@ -340,7 +343,15 @@ def test_a_full_disk_leaves_no_empty_parameter_file(small_disk, good_log):
     assert not (disk / "planar3" / "fast_mc.params.partial").exists()
 
 
-def test_a_full_disk_leaves_the_generated_tree_whole(small_disk, copies):
+def _tmpfs_only(request):
+    # under RLIMIT_FSIZE the bridge, which writes its own files, fails first: the write of the
+    # output would not be reached
+    if request.node.callspec.params["small_disk"] == "rlimit":
+        pytest.skip("the bridge's own files exceed the file-size limit before the output is written")
+
+
+def test_a_full_disk_leaves_the_generated_tree_whole(small_disk, copies, request):
+    _tmpfs_only(request)
     models, generated = copies
     linked = models.parent / "linked"
     linked_model(linked)
@@ -356,19 +367,20 @@ def test_a_full_disk_leaves_the_generated_tree_whole(small_disk, copies):
     (disk / "planar3" / "manifest.json").write_text(json.dumps(manifest, indent=2) + "\n")
     before = _tree(disk / "planar3")
     result = _fbm_on_disk(["generate", "planar3"], preexec, MODELS_DIR=linked, GENERATED_DIR=disk)
-    _assert_one_line(result, 1, "fbm: error: ")
+    _assert_one_line(result, 1, f"(is the disk full?): {disk}/.tmp-planar3-")
     assert _tree(disk / "planar3") == before
     assert sorted(p.name for p in disk.iterdir() if not p.name.startswith(".lock-")) in (["planar3"],
                                                                                           ["filler", "planar3"])
 
 
-def test_a_full_disk_leaves_no_partial_analysis(small_disk, good_log, tmp_path):
+def test_a_full_disk_leaves_no_partial_analysis(small_disk, good_log, tmp_path, request):
+    _tmpfs_only(request)
     models, files = good_log
     logs = tmp_path / "good"
     disk, preexec = small_disk(4 * 1024)
     result = _fbm_on_disk(["analyze", "planar3/fast_mc", "--points", "4", "--rates", "never", "--logs", logs,
                            "--out", disk], preexec, MODELS_DIR=models)
-    _assert_one_line(result, 1, "fbm: error: ")
+    _assert_one_line(result, 1, f"fbm: error: No space left on device: {disk}/analysis/planar3/")
     written = [p for p in disk.rglob("*") if p.is_file() and p.name != "filler"]
     assert all(not p.name.endswith(".partial") for p in written), written
     for p in written:  # whatever was written is whole

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import shutil
+import signal
 import subprocess
 import sysconfig
 import tempfile
@@ -144,7 +145,9 @@ def pinocchio_functions(model, bridge=BRIDGE_EXE):
         cmd += ["--subtree", model.subtree_joint]
         result = subprocess.run(cmd, capture_output=True, text=True)
         if result.returncode != 0:
-            raise BridgeError(f"the bridge failed on {model.urdf.name}: {result.stderr.strip()}")
+            how = (f"exit {result.returncode}" if result.returncode > 0
+                   else f"killed by {signal.Signals(-result.returncode).name}")
+            raise BridgeError(f"the bridge failed on {model.urdf.name} ({how}): {result.stderr.strip()}")
         functions = {p.stem: ca.Function.load(str(p)) for p in Path(out).glob("*.casadi")}
     functions["subtree"] = functions.pop(f"subtree_{model.subtree_joint}")
     return functions
