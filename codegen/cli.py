@@ -157,8 +157,15 @@ def main(argv=None):
     signal's number for SIGINT (Ctrl-C), SIGTERM and SIGHUP (what a command was writing is
     removed first), 70 for an internal error (a bug: ``FBM_TRACEBACK=1`` shows its traceback).
     """
-    for signum in (signal.SIGTERM, signal.SIGHUP):
-        signal.signal(signum, _raise_interrupted)
+    previous = {signum: signal.signal(signum, _raise_interrupted) for signum in (signal.SIGTERM, signal.SIGHUP)}
+    try:
+        return _run(argv)
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+
+
+def _run(argv):
     try:
         args = build_parser().parse_args(argv)
         args.run(args)
