@@ -167,8 +167,19 @@ def _frozen_growth(points):
         re = np.array([_active(p)["abscissa_by_group"][g] or 0.0 for p in points])
         tol = np.array([_active(p)["marginal_tol"] for p in points])
         integral = float(np.trapezoid(np.where(re > tol, re, 0.0), t))
-        out[g] = {"max_re": float(re.max()), "integral": integral, "factor": float(np.exp(integral))}
+        factor = math.exp(integral) if integral < _LOG_MAX else None  # beyond a double: None
+        out[g] = {"max_re": float(re.max()), "integral": integral, "factor": factor}
     return out
+
+
+#: The largest exponent whose exp is a double.
+_LOG_MAX = math.log(np.finfo(float).max)
+
+
+def growth_factor_text(growth):
+    """A group's growth factor of :func:`_frozen_growth` as text (``exp(integral)`` when it is
+    beyond the range of a double, as a breakdown's self-motion can make it)."""
+    return f"{growth['factor']:.3g}" if growth["factor"] is not None else f"exp({growth['integral']:.4g})"
 
 
 def _active(point):

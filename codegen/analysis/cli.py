@@ -9,7 +9,7 @@ from pathlib import Path
 from ..cli import count_in
 from ..contract import MODES
 from ..paths import OUT_DIR
-from .along_run import DEFAULT_ZETA_MIN, analyze
+from .along_run import DEFAULT_ZETA_MIN, analyze, growth_factor_text
 from .page import write_index
 from .points import DEFAULT_POINTS
 
@@ -34,7 +34,8 @@ def _print_summary(result):
     growth = result.get("frozen_growth")
     if growth:
         print("  frozen growth in the logged mode (exp of the integral of max(Re, 0)): "
-              + "; ".join(f"{g} x{x['factor']:.3g} (largest Re {x['max_re']:.3g} 1/s)" for g, x in growth.items()))
+              + "; ".join(f"{g} x{growth_factor_text(x)} (largest Re {x['max_re']:.3g} 1/s)"
+                          for g, x in growth.items()))
     sm = result["self_motion"]["summary"]
     for phase in ("before_exit", "after_exit"):
         cells = []

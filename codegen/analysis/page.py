@@ -9,6 +9,7 @@ from pathlib import Path
 from ..contract import MODES
 from ..emit.atomic import write_text
 from ..paths import OUT_DIR
+from .along_run import growth_factor_text
 
 def _fmt(x, spec=".3g"):
     if x is None:
@@ -60,7 +61,7 @@ def _scenario_html(r):
         parts.append("<table><tr><th>in the logged mode, per group of poles</th><th>largest Re (1/s)</th>"
                      "<th>frozen growth exp(&int; max(Re, 0) dt)</th></tr>")
         for g, x in growth.items():
-            parts.append(f"<tr><td>{g}</td><td>{x['max_re']:.3g}</td><td>{x['factor']:.3g}</td></tr>")
+            parts.append(f"<tr><td>{g}</td><td>{x['max_re']:.3g}</td><td>{growth_factor_text(x)}</td></tr>")
         parts.append("</table>")
     sm = r.get("self_motion", {}).get("summary")
     if sm:
