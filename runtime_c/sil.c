@@ -1,13 +1,14 @@
 /* Software-in-the-loop run: the controller of ctl.c against the plant of plant.c.
  *
  * usage: fbm_sil [--allow-large-log] PARAMS OUT_PREFIX
- *        fbm_sil --check PARAMS     validate PARAMS only: "ok: N rows, a log of at most B bytes"
+ *        fbm_sil --check PARAMS     validate PARAMS only: "ok: N steps, at most R rows, a log of
+ *                                   at most B bytes"
  *        fbm_sil --describe         what this executable was built from: its model, the input
  *                                   hash of the model's files and the digest of the generated code
  *
  * Reads and validates PARAMS (params.h), runs the scenario at the fixed step, and writes
- * OUT_PREFIX.csv (one row per control step) and OUT_PREFIX.json (metrics). A run whose log could
- * exceed SIL_LOG_MAX bytes (an upper bound from the step count and the columns) is refused
+ * OUT_PREFIX.csv (every log_every-th control step and the last) and OUT_PREFIX.json (metrics). A
+ * run whose log could exceed SIL_LOG_MAX bytes (an upper bound from the rows and the columns) is refused
  * unless --allow-large-log is given. Both logs are written under a .partial name, closed, and
  * renamed when complete: a failed or interrupted run leaves no half-written log under the final
  * names. The JSON names its CSV, its size and its CRC-32, so a pair mixed by a kill between the
@@ -64,6 +65,7 @@ static genfn_work_mem_t g_sil_work;
 typedef struct {
     double max_deflection[FBM_NB];
     double max_tip_error;        /* norm of the position error, m */
+    double max_torque_ratio;     /* largest |tau_i| / limit_i over the run */
     double max_tip_error_axis[3];
     double final_tip_error;
     double t_in, t_out;
@@ -115,10 +117,16 @@ static unsigned long n_steps(const sil_params_t *p)
     return (unsigned long)floor((p->ctl.duration + p->rest) / p->ctl.dt + 0.5);
 }
 
-/* An upper bound of the CSV's size: every row at its longest (the header is shorter than a row). */
+/* The rows of the CSV, at most: every log_every-th step and the last (none with log_every = 0). */
+static double n_rows(const sil_params_t *p)
+{
+    return p->log_every > 0 ? floor((double)n_steps(p) / (double)p->log_every) + 2.0 : 0.0;
+}
+
+/* An upper bound of the CSV's size: every row at its longest, and the header (shorter than one). */
 static double log_bytes_max(const sil_params_t *p)
 {
-    return ((double)n_steps(p) + 2.0) * (double)n_columns() * SIL_VALUE_MAX;
+    return (n_rows(p) + 1.0) * (double)n_columns() * SIL_VALUE_MAX;
 }
 
 static void write_names(FILE *f, const char *first, const char *sep, const char *quote)
@@ -166,11 +174,16 @@ static void write_row(FILE *f, double t, int status, const double q[FBM_NV], con
     fprintf(f, ",%.12g,%u\n", tel->s, tel->health.flags);
 }
 
-static void update_metrics(metrics_t *m, const double q[FBM_NV], const double tip[3],
+static void update_metrics(metrics_t *m, const double q[FBM_NV], const double tip[3], const double tau[FBM_NA],
                            const ctl_telemetry_t *tel)
 {
+    static const double limit[FBM_NA] = FBM_TORQUE_LIMIT;
     double norm2 = 0.0;
     int i;
+    for (i = 0; i < FBM_NA; ++i) {
+        const double r = fabs(tau[i]) / limit[i];
+        if (r > m->max_torque_ratio) m->max_torque_ratio = r;
+    }
     for (i = 0; i < FBM_NB; ++i) {
         const double d = fabs(q[i] - Q_REST[i]);
         if (d > m->max_deflection[i]) m->max_deflection[i] = d;
@@ -255,6 +268,8 @@ static void write_json(FILE *f, const metrics_t *m, const sil_params_t *p, doubl
     fprintf(f, "  \"dt\": %.12g,\n", p->ctl.dt);
     write_list(f, "max_base_deflection", m->max_deflection, FBM_NB);
     fprintf(f, "  \"max_tip_error\": %.12g,\n", m->max_tip_error);
+    fprintf(f, "  \"max_torque_ratio\": %.12g,\n", m->max_torque_ratio);
+    fprintf(f, "  \"log_every\": %d,\n", p->log_every);
     write_list(f, "max_tip_error_axis", m->max_tip_error_axis, 3);
     fprintf(f, "  \"final_tip_error\": %.12g,\n", m->final_tip_error);
     fprintf(f, "  \"t_in\": %.12g,\n", m->t_in);
@@ -274,10 +289,11 @@ static int run(const sil_params_t *p, FILE *csv, metrics_t *m)
     double q[FBM_NV], v[FBM_NV], vdot[FBM_NV], tau[FBM_NA], vdot_b_meas[FBM_NB], tip[3];
     ctl_telemetry_t tel;
     const unsigned long last = n_steps(p);
+    double q_row[FBM_NV], v_row[FBM_NV];
     unsigned long step, next_report = 0ul;
-    int i;
+    int i, logged;
     for (i = 0; i < FBM_NV; ++i) {
-        q[i] = Q_REST[i] + (i < FBM_NB ? p->initial_deflection[i] : 0.0);
+        q[i] = i < FBM_NB ? Q_REST[i] + p->initial_deflection[i] : p->initial_arm[i - FBM_NB];
         v[i] = 0.0;
         vdot[i] = 0.0;
     }
@@ -300,8 +316,14 @@ static int run(const sil_params_t *p, FILE *csv, metrics_t *m)
             (void)ctl_terminate();
             return EXIT_SETUP;
         }
-        write_row(csv, t, (int)cs, q, v, tau, tip, &tel);
-        update_metrics(m, q, tip, &tel);
+        logged = p->log_every > 0 && (step % (unsigned long)p->log_every == 0ul || step == last);
+        if (logged) {
+            write_row(csv, t, (int)cs, q, v, tau, tip, &tel);
+        } else {
+            memcpy(q_row, q, sizeof q_row); /* kept in case this is the last step */
+            memcpy(v_row, v, sizeof v_row);
+        }
+        update_metrics(m, q, tip, tau, &tel);
         m->final_time = t;
         m->steps = step + 1ul;
         if (step >= next_report) {
@@ -314,6 +336,9 @@ static int run(const sil_params_t *p, FILE *csv, metrics_t *m)
         }
         ps = plant_rk4(q, v, tau, p->ctl.dt, &p->plant, vdot);
         if (ps != PLANT_OK) {
+            if (!logged && p->log_every > 0) {
+                write_row(csv, t, (int)cs, q_row, v_row, tau, tip, &tel); /* a log ends at its last step */
+            }
             m->breakdown = 1;
             m->reason = plant_status_name(ps);
             m->final_time = t + p->ctl.dt;
@@ -449,7 +474,8 @@ int main(int argc, char **argv)
         if (!read_params(argv[2], &params)) {
             return EXIT_USAGE;
         }
-        printf("ok: %lu rows, a log of at most %.0f bytes\n", n_steps(&params) + 1ul, log_bytes_max(&params));
+        printf("ok: %lu steps, at most %.0f rows, a log of at most %.0f bytes\n", n_steps(&params) + 1ul,
+               n_rows(&params), log_bytes_max(&params));
         return EXIT_DONE;
     }
     if (argc == 4 && strcmp(argv[1], "--allow-large-log") == 0) {
@@ -465,9 +491,9 @@ int main(int argc, char **argv)
         return EXIT_USAGE;
     }
     if (!allow_large && log_bytes_max(&params) > SIL_LOG_MAX) {
-        fprintf(stderr, "fbm_sil: %s: the log could take %.0f MB (%lu rows of %d columns), more than the "
-                        "%.0f MB allowed; shorten the run, raise dt, or pass --allow-large-log\n", params_path,
-                log_bytes_max(&params) / 1e6, n_steps(&params) + 1ul, n_columns(), SIL_LOG_MAX / 1e6);
+        fprintf(stderr, "fbm_sil: %s: the log could take %.0f MB (%.0f rows of %d columns), more than the "
+                        "%.0f MB allowed; shorten the run, raise dt or log_every, or pass --allow-large-log\n",
+                params_path, log_bytes_max(&params) / 1e6, n_rows(&params), n_columns(), SIL_LOG_MAX / 1e6);
         return EXIT_USAGE;
     }
     sprintf(csv_part, "%s.csv.partial", prefix);

@@ -200,7 +200,8 @@ def test_a_log_above_the_limit_needs_to_be_asked_for(tmp_path):
     linked_model(models)
     ref = _scenario(models, "long", duration="1e4", rest="1e4")
     result = _fbm(["simulate", ref, "--out", tmp_path / "out"], MODELS_DIR=models)
-    _assert_one_line(result, 1, "more than the 1000 MB allowed; shorten the run, raise dt, or pass --allow-large-log")
+    _assert_one_line(result, 1, "more than the 1000 MB allowed; shorten the run, raise dt or log_every, or pass "
+                                "--allow-large-log")
     assert sorted(p.name for p in (tmp_path / "out" / "planar3").iterdir()) == ["long.params"]
 
 

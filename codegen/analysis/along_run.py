@@ -167,19 +167,18 @@ def _frozen_growth(points):
         re = np.array([_active(p)["abscissa_by_group"][g] or 0.0 for p in points])
         tol = np.array([_active(p)["marginal_tol"] for p in points])
         integral = float(np.trapezoid(np.where(re > tol, re, 0.0), t))
-        factor = math.exp(integral) if integral < _LOG_MAX else None  # beyond a double: None
-        out[g] = {"max_re": float(re.max()), "integral": integral, "factor": factor}
+        out[g] = {"max_re": float(re.max()), "integral": integral, "factor": growth_factor(integral)}
     return out
 
 
-#: The largest exponent whose exp is a double.
-_LOG_MAX = math.log(np.finfo(float).max)
+def growth_factor(integral):
+    """``exp(integral)``, or ``None`` beyond a double's range (JSON has no infinity)."""
+    return math.exp(integral) if integral < 700.0 else None
 
 
-def growth_factor_text(growth):
-    """A group's growth factor of :func:`_frozen_growth` as text (``exp(integral)`` when it is
-    beyond the range of a double, as a breakdown's self-motion can make it)."""
-    return f"{growth['factor']:.3g}" if growth["factor"] is not None else f"exp({growth['integral']:.4g})"
+def format_growth(x):
+    """The frozen growth factor as text; past a double's range (stored as null) as e^integral."""
+    return f"{x['factor']:.3g}" if x["factor"] is not None else f"e^{x['integral']:.4g}"
 
 
 def _active(point):
@@ -399,7 +398,7 @@ def analyze(ref, out_dir=OUT_DIR, *, log_dir=None, points=DEFAULT_POINTS, bode_t
     self_motion = [_self_motion_record(loop, pts[r], gains(r), kl, r, exit_row) for r in rows]
     result = {
         "ref": scenario.ref, "model": model.name, "scenario": scenario.name,
-        "description": scenario.description,
+        "description": scenario.description, "code_digest": run.metrics["code_digest"],
         "run": _run_summary(scenario, run),
         "linearisation": {
             "states": loop.state_names, "inputs": loop.input_names, "outputs": loop.output_names,

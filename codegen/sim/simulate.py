@@ -6,6 +6,7 @@ import json
 import signal
 import subprocess
 import sys
+from pathlib import Path
 
 from ..emit.atomic import write_text
 from ..errors import BuildError
@@ -114,8 +115,8 @@ def run_scenario(ref, out_dir=OUT_DIR, progress=True, allow_large_log=False):
 
     Parameters
     ----------
-    ref : str
-        ``<model>/<name>``.
+    ref : str or Scenario
+        ``<model>/<name>``, or a scenario (:meth:`codegen.scenario.Scenario.with_params`).
     out_dir : Path
         Logs go to ``out_dir/<model>/<name>.csv`` and ``.json``.
     progress : bool
@@ -136,10 +137,10 @@ def run_scenario(ref, out_dir=OUT_DIR, progress=True, allow_large_log=False):
     OSError
         The parameter file cannot be written (its partial file is removed).
     """
-    scenario = load_scenario(ref)
+    scenario = load_scenario(ref) if isinstance(ref, str) else ref
     exe = sil_executable(scenario.model.name)
     check_build(exe, scenario.model)
-    folder = out_dir / scenario.model.name
+    folder = Path(out_dir) / scenario.model.name
     folder.mkdir(parents=True, exist_ok=True)
     params_file = folder / f"{scenario.name}.params"
     write_text(params_file, render_params(scenario))
@@ -148,7 +149,7 @@ def run_scenario(ref, out_dir=OUT_DIR, progress=True, allow_large_log=False):
     status, stderr = _run_sil(argv, prefix, progress)
     if status != 0:
         how = f"exit {status}" if status > 0 else f"killed by {signal.Signals(-status).name}"
-        raise BuildError(f"{exe.name} failed on {ref} ({how}): {stderr.strip()}")
+        raise BuildError(f"{exe.name} failed on {scenario.ref} ({how}): {stderr.strip()}")
     csv, meta = _log_files(prefix)
     metrics = json.loads(meta.read_text())
     metrics.update(log=str(csv), metrics_file=str(meta), params_file=str(params_file))
