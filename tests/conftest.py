@@ -53,7 +53,7 @@ def build_outside(tmp_path_factory):
     def build(name):
         if name not in built:
             root = tmp_path_factory.mktemp(name)
-            model_file = fixture_models.write(name, root / "model")
+            model_file = fixture_models.write(name, root / name)  # the folder is the model's name
             folder = generate(model_file, destination=root / "generated")
             built[name] = (model_file, folder, fixture_models.compile_shared(folder, root / "lib" / f"lib{name}.so"))
         return built[name]
