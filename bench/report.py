@@ -48,6 +48,18 @@ def _fmt(x, digits=3):
     return f"{x:.{digits}g}"
 
 
+def _against(x, threshold):
+    """``x`` to 3 digits, or more where 3 would round it onto the other side of ``threshold``
+    (3.997 against 4 is 3.997, not 4)."""
+    if x is None:
+        return _fmt(x)
+    for digits in range(3, 10):
+        text = _fmt(x, digits)
+        if (float(text.replace(",", "")) >= threshold) == (x >= threshold):
+            return text
+    return repr(x)
+
+
 def _ns(x):
     if x is None:
         return "n/a"
@@ -62,10 +74,10 @@ def _tails(d):
     return f"{_ns(d['p50_ns'])} / {_ns(d['p99_ns'])} / {_ns(d['max_ns'])}"
 
 
-def _value(v):
+def _value(v, threshold):
     if isinstance(v, dict):
-        return ", ".join(f"{b} {_fmt(x)}" for b, x in v.items())
-    return _fmt(v)
+        return ", ".join(f"{b} {_against(x, threshold)}" for b, x in v.items())
+    return _against(v, threshold)
 
 
 class _Doc:
@@ -117,12 +129,14 @@ def _targets(w, result):
         rows = []
         for key, t in targets.items():
             v = t["value"]
-            cells = [_fmt(v.get(b)) for b in ("generic", "tuned")] if isinstance(v, dict) else [_fmt(v), ""]
+            th = t["threshold"]
+            cells = ([_against(v.get(b), th) for b in ("generic", "tuned")] if isinstance(v, dict)
+                     else [_against(v, th), ""])
             rows.append([f"`{key}`: {KEY_TEXT[key]}", *cells,
                          f"{'>' if t['strict'] else '>='} {_fmt(t['threshold'])}", _fmt(t["met"])])
         w.table(["key", "generic", "tuned", "target", "met"], rows)
         met = [KEY_TEXT[k] for k, t in targets.items() if t["met"]]
-        missed = [f"{KEY_TEXT[k]} ({_value(t['value'])} against {_fmt(t['threshold'])})"
+        missed = [f"{KEY_TEXT[k]} ({_value(t['value'], t['threshold'])} against {_fmt(t['threshold'])})"
                   for k, t in targets.items() if not t["met"]]
         w(f"Met: {'; '.join(met) if met else 'none'}. Missed: {'; '.join(missed) if missed else 'none'}. "
           "A key with two builds must reach its target in both; each is the same-flags pair of one "

@@ -107,3 +107,13 @@ def test_report_renders_every_key_from_the_json(bench_result):
     assert bench_result["machine"]["cpu"] in text
     for key in (*PER_BUILD_KEYS, "realtime_factor_generic"):
         assert f"`{key}`" in text
+
+
+def test_a_missed_target_is_not_rounded_onto_it():
+    # a value just below its threshold keeps the digits that show it below (3.997, not 4)
+    from report import _against
+
+    assert _against(3.997046, 4.0) == "3.997"
+    assert _against(4.0004, 4.0) == "4"
+    assert _against(1.4999, 1.5) == "1.4999"
+    assert _against(None, 4.0) == "n/a"
