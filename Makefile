@@ -11,7 +11,16 @@ PY := $(VENV)/bin/python
 FBM := $(VENV)/bin/fbm
 SETUP_STAMP := $(VENV)/.installed
 BRIDGE := build/bridge/pin_casadi_bridge
-MODELS := planar3 jemrms_sfa
+# Models are discovered: every models/<name>/model.toml, plus the folders given as
+# MODEL_DIRS="path/to/arm ..." (models kept elsewhere; a folder's name is its model's name).
+# GEN_DIR and BUILD_DIR say where the per-model rules below write (the checks and the bench of
+# mk/ keep generated/ and build/); the tests build a model in a temporary folder with them.
+MODEL_DIRS ?=
+GEN_DIR ?= generated
+BUILD_DIR ?= build
+IN_TREE_MODELS := $(patsubst models/%/model.toml,%,$(wildcard models/*/model.toml))
+MODEL_FOLDERS := $(IN_TREE_MODELS:%=models/%) $(patsubst %/,%,$(MODEL_DIRS))
+MODELS := $(notdir $(MODEL_FOLDERS))
 
 CC ?= cc
 # Generated code: CasADi's own bar, strict C99; -Wno-unused-parameter is the one documented
@@ -32,11 +41,11 @@ CTESTS := test_ctl test_params
 # What generation runs: a change here reruns `fbm generate`, which leaves the files alone when
 # the C it makes is the same (their digests cover the model's inputs and the C, not these).
 GEN_SOURCES := $(wildcard codegen/*.py codegen/derive/*.py codegen/emit/*.py) codegen/derive/bridge/pin_casadi_bridge.cpp
-SHARED_LIBS := $(foreach m,$(MODELS),build/$(m)/lib$(m).so)
-STATIC_LIBS := $(foreach m,$(MODELS),build/$(m)/lib$(m).a)
-SIL_EXES := $(foreach m,$(MODELS),build/$(m)/fbm_sil)
-CTEST_EXES := $(foreach m,$(MODELS),$(foreach t,$(CTESTS),build/$(m)/tests/$(t)))
-MANIFESTS := $(foreach m,$(MODELS),generated/$(m)/manifest.json)
+SHARED_LIBS := $(foreach m,$(MODELS),$(BUILD_DIR)/$(m)/lib$(m).so)
+STATIC_LIBS := $(foreach m,$(MODELS),$(BUILD_DIR)/$(m)/lib$(m).a)
+SIL_EXES := $(foreach m,$(MODELS),$(BUILD_DIR)/$(m)/fbm_sil)
+CTEST_EXES := $(foreach m,$(MODELS),$(foreach t,$(CTESTS),$(BUILD_DIR)/$(m)/tests/$(t)))
+MANIFESTS := $(foreach m,$(MODELS),$(GEN_DIR)/$(m)/manifest.json)
 # The paper's six simulations and the two other versions of Sim. B (the report reads their logs).
 PAPER_SCENARIOS := planar3/slow_vs planar3/slow_vs_off planar3/fast_vs_off planar3/fast_mc \
 	jemrms_sfa/sim_a jemrms_sfa/sim_b jemrms_sfa/sim_b_printed jemrms_sfa/sim_b_auto
@@ -72,38 +81,39 @@ generate: $(MANIFESTS)
 
 runtime: $(SHARED_LIBS) $(STATIC_LIBS) $(SIL_EXES)
 
-# Per model: the manifest stands for generated/<model>/ (written last, in one atomic move).
+# Per model ($(1): its name, $(2): its folder): the manifest stands for the generated folder
+# (written last, in one atomic move).
 define model_rules
-generated/$(1)/manifest.json: models/$(1)/model.toml $(wildcard models/$(1)/*.urdf) $(GEN_SOURCES) $(BRIDGE) | $(SETUP_STAMP)
+$(GEN_DIR)/$(1)/manifest.json: $(2)/model.toml $(wildcard $(2)/*.urdf) $(GEN_SOURCES) $(BRIDGE) | $(SETUP_STAMP)
 	@echo "== generate: $(1)"
-	$(FBM) generate $(1)
+	$(FBM) generate $(2) --into $(GEN_DIR)
 
-build/$(1)/$(1).o: generated/$(1)/manifest.json
+$(BUILD_DIR)/$(1)/$(1).o: $(GEN_DIR)/$(1)/manifest.json
 	@mkdir -p $$(@D)
-	$(CC) $(GEN_CFLAGS) -c generated/$(1)/$(1).c -o $$@
+	$(CC) $(GEN_CFLAGS) -c $$(<D)/$(1).c -o $$@
 
-build/$(1)/lib$(1).so: build/$(1)/$(1).o
+$(BUILD_DIR)/$(1)/lib$(1).so: $(BUILD_DIR)/$(1)/$(1).o
 	$(CC) -shared $$< -o $$@ -lm
 
-build/$(1)/lib$(1).a: build/$(1)/$(1).o
+$(BUILD_DIR)/$(1)/lib$(1).a: $(BUILD_DIR)/$(1)/$(1).o
 	rm -f $$@ && ar rcs $$@ $$<
 
-build/$(1)/runtime/%.o: runtime_c/%.c $(RUNTIME_HEADERS) generated/$(1)/manifest.json
+$(BUILD_DIR)/$(1)/runtime/%.o: runtime_c/%.c $(RUNTIME_HEADERS) $(GEN_DIR)/$(1)/manifest.json
 	@mkdir -p $$(@D)
-	$(CC) $(RUNTIME_CFLAGS) -DFBM_MODEL_HEADER='"$(1)_model.h"' -Igenerated/$(1) -Iruntime_c -c $$< -o $$@
+	$(CC) $(RUNTIME_CFLAGS) -DFBM_MODEL_HEADER='"$(1)_model.h"' -I$(GEN_DIR)/$(1) -Iruntime_c -c $$< -o $$@
 
-build/$(1)/libfbm_ctl.a: $(foreach s,$(RUNTIME_LIB_SRC),build/$(1)/runtime/$(s:.c=.o))
+$(BUILD_DIR)/$(1)/libfbm_ctl.a: $(foreach s,$(RUNTIME_LIB_SRC),$(BUILD_DIR)/$(1)/runtime/$(s:.c=.o))
 	rm -f $$@ && ar rcs $$@ $$^
 
-build/$(1)/fbm_sil: build/$(1)/runtime/sil.o build/$(1)/libfbm_ctl.a build/$(1)/lib$(1).a
+$(BUILD_DIR)/$(1)/fbm_sil: $(BUILD_DIR)/$(1)/runtime/sil.o $(BUILD_DIR)/$(1)/libfbm_ctl.a $(BUILD_DIR)/$(1)/lib$(1).a
 	$(CC) $$^ -o $$@ -lm
 
-build/$(1)/tests/%: runtime_c/tests/%.c $(addprefix runtime_c/,$(RUNTIME_LIB_SRC)) $(RUNTIME_HEADERS) $(TEST_HEADERS) build/$(1)/lib$(1).a
+$(BUILD_DIR)/$(1)/tests/%: runtime_c/tests/%.c $(addprefix runtime_c/,$(RUNTIME_LIB_SRC)) $(RUNTIME_HEADERS) $(TEST_HEADERS) $(BUILD_DIR)/$(1)/lib$(1).a
 	@mkdir -p $$(@D)
-	$(CC) $(CTEST_CFLAGS) -DFBM_MODEL_HEADER='"$(1)_model.h"' -Igenerated/$(1) -Iruntime_c \
-		$$< $(addprefix runtime_c/,$(RUNTIME_LIB_SRC)) build/$(1)/lib$(1).a -o $$@ -lm
+	$(CC) $(CTEST_CFLAGS) -DFBM_MODEL_HEADER='"$(1)_model.h"' -I$(GEN_DIR)/$(1) -Iruntime_c \
+		$$< $(addprefix runtime_c/,$(RUNTIME_LIB_SRC)) $(BUILD_DIR)/$(1)/lib$(1).a -o $$@ -lm
 endef
-$(foreach m,$(MODELS),$(eval $(call model_rules,$(m))))
+$(foreach f,$(MODEL_FOLDERS),$(eval $(call model_rules,$(notdir $(f)),$(f))))
 
 # One log per scenario, rerun when its scenario file, the model's runtime or the model changes.
 define scenario_rule

@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 from .errors import BridgeError, ModelError
-from .paths import OUT_DIR
+from .paths import MODELS_DIR, OUT_DIR
 
 OUT_ANALYSIS = OUT_DIR / "analysis" / "analysis.html"
 
@@ -21,11 +22,32 @@ def _cmd_build_bridge(args):
 
 def _cmd_generate(args):
     from .emit.generate import generate
+    from .paths import discover_models, relative
+
+    for ref in args.models or discover_models():
+        out = generate(ref, into=args.into)
+        print(f"{out.name}: generated {relative(out)}/")
+
+
+def _cmd_new_model(args):
+    from .model import load_model
+    from .new_model import new_model
     from .paths import relative
 
-    for name in args.models:
-        out = generate(name)
-        print(f"{name}: generated {relative(out)}/")
+    folder = new_model(args.name, args.urdf, into=args.into, mount_axes=_axes(args.mount),
+                       flexible=_axes(args.flexible), tip=args.tip)
+    model = load_model(folder)
+    print(f"{args.name}: wrote {relative(folder)}/ (model.toml, {args.urdf.name}, scenarios/first.toml, README.md)")
+    print(f"  flexible  {', '.join(model.flexible_joints)} (k = {model.k})")
+    print(f"  actuated  {', '.join(model.actuated_joints)} (n = {model.n})")
+    print(f"  locked    {', '.join(name for name, _ in model.locked) or 'none'}")
+    print(f"  tip       {model.ee_frame}, task {', '.join(model.task)} (m = {model.m})")
+    print(f"the assumptions to fill in: {relative(folder / 'README.md')}; then `make runtime` "
+          f"and `fbm simulate {args.name}/first`")
+
+
+def _axes(text):
+    return tuple(a.strip() for a in text.split(",") if a.strip()) if text and text != "none" else ()
 
 
 def _cmd_path_scan(args):
@@ -52,23 +74,39 @@ def _cmd_run_scan(args):
 
 
 def _cmd_simulate(args):
-    from .scenario import list_scenarios
     from .sim.simulate import run_scenario, summary_table
 
-    refs = []
-    for ref in args.scenarios:
-        refs += list_scenarios(ref) if "/" not in ref else [ref]
-    for ref in refs:
+    for ref in _scenario_refs(args.scenarios):
         print(f"== simulate {ref}", flush=True)
         metrics = run_scenario(ref, progress=not args.quiet)
         print(summary_table(ref, metrics), flush=True)
 
 
+def _scenario_refs(names):
+    """Scenario arguments: ``<model>/<name>`` or a scenario file as they are, ``<model>`` for all of
+    its scenarios."""
+    from .scenario import list_scenarios
+
+    refs = []
+    for ref in names:
+        refs += [ref] if "/" in ref or ref.endswith(".toml") else list_scenarios(ref)
+    return refs
+
+
 def _cmd_report(args):
     from .paths import relative
-    from .paper.report import write_report
+    from .paper.report import write_report, write_run_report
+    from .scenario import load_scenario
 
-    path, results = write_report(analysis=OUT_ANALYSIS)
+    if args.scenarios:
+        by_model = {}
+        for ref in _scenario_refs(args.scenarios):
+            by_model.setdefault(load_scenario(ref).model.name, []).append(ref)
+        for name, refs in by_model.items():
+            analysis = args.analysis or OUT_DIR / name / "analysis" / "analysis.html"
+            print(f"report: {relative(write_run_report(refs, analysis=analysis))}")
+        return
+    path, results = write_report(analysis=args.analysis or OUT_ANALYSIS)
     width = max(len(o.key) for o in results)
     for o in results:
         print(f"  {'pass' if o.passed else 'FAIL'}  {o.key.ljust(width)}  {o.measured}")
@@ -88,8 +126,26 @@ def build_parser():
     p.set_defaults(run=_cmd_build_bridge)
 
     p = sub.add_parser("generate", help="generate C and manifest.json into generated/<model>/")
-    p.add_argument("models", nargs="+", metavar="MODEL", help="model name under models/, or a model folder")
+    p.add_argument("models", nargs="*", metavar="MODEL",
+                   help="model name under models/, or a model folder (default: every models/*/model.toml)")
+    p.add_argument("--into", type=Path, default=None, metavar="DIR",
+                   help="write <DIR>/<model>/ instead of generated/<model>/")
     p.set_defaults(run=_cmd_generate)
+
+    p = sub.add_parser("new-model", help="a model folder from a URDF: a commented model.toml, the URDF, "
+                                         "a first scenario and a README of the assumptions to fill in")
+    p.add_argument("name", metavar="NAME", help="the model's name (a lower-case C identifier)")
+    p.add_argument("--urdf", type=Path, required=True, metavar="PATH", help="the robot's URDF, copied unchanged")
+    p.add_argument("--into", type=Path, default=MODELS_DIR, metavar="DIR",
+                   help="write <DIR>/<NAME>/ (default: models/)")
+    p.add_argument("--mount", default="x,y", metavar="AXES",
+                   help="springs added under the URDF's root: axes from x,y,z (prismatic), rx,ry,rz (revolute), "
+                        "comma-separated, or 'none' (default: x,y)")
+    p.add_argument("--flexible", default="", metavar="JOINTS",
+                   help="joints of the URDF that are springs, comma-separated (default: none)")
+    p.add_argument("--tip", default=None, metavar="LINK",
+                   help="the end-effector link (default: guessed from the link names)")
+    p.set_defaults(run=_cmd_new_model)
 
     p = sub.add_parser("path-scan",
                        help="det A along the model's straight tip path (pseudo-inverse resolution)")
@@ -104,11 +160,20 @@ def build_parser():
     p.set_defaults(run=_cmd_run_scan)
     p = sub.add_parser("simulate", help="run scenarios with the C runtime; logs in out/<model>/")
     p.add_argument("scenarios", nargs="+", metavar="SCENARIO",
-                   help="<model>/<name> (models/<model>/scenarios/<name>.toml), or <model> for all")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+                   help="<model>/<name> (models/<model>/scenarios/<name>.toml), <model> for all, or "
+                        "the path of a scenario file of a model kept elsewhere")
+    p.add_argument("--quiet", action="store_true",
+                   help="no progress (by default: a bar on a terminal, one line per run in a log)")
     p.set_defaults(run=_cmd_simulate)
 
-    p = sub.add_parser("report", help="figures and out/report.html from the logs of the paper's scenarios and the versions of Sim. B")
+    p = sub.add_parser("report", help="figures and out/report.html from the logs of the paper's scenarios and "
+                                      "the versions of Sim. B; with scenarios, out/<model>/report.html of those runs")
+    p.add_argument("scenarios", nargs="*", metavar="SCENARIO",
+                   help="<model>/<name>, <model> for all its scenarios, or a scenario file: a report of these "
+                        "runs (any model) instead of the paper's")
+    p.add_argument("--analysis", type=Path, default=None, metavar="HTML",
+                   help="the analysis page to link (default: out/analysis/analysis.html for the paper's report, "
+                        "out/<model>/analysis/analysis.html for a run report)")
     p.set_defaults(run=_cmd_report)
 
     from .analysis import add_parser as add_analyze

@@ -11,14 +11,16 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import DimensionError, ModelError, ModelFileError, ParameterError, UnknownNameError
-from .paths import model_dir
+from .paths import discover_models, model_dir
+from .urdf import MOUNT_AXES, Mount, Urdf
 
 #: Components of a twist, in the order of Pinocchio's motion vectors: linear, then angular.
 TWIST_COMPONENTS = ("x", "y", "z", "wx", "wy", "wz")
 
 _SCHEMA = {
-    "": {"name", "urdf", "gravity", "angle_unit", "base", "arm", "end_effector", "posture", "path",
-         "control"},
+    "": {"name", "urdf", "gravity", "angle_unit", "mount", "base", "arm", "locked", "end_effector",
+         "posture", "path", "control"},
+    "mount": {"axes", "stiffness", "damping", "mass", "inertia"},
     "base": {"frame", "joints", "stiffness", "damping"},
     "arm": {"joints", "damping", "torque_limit"},
     "end_effector": {"frame", "task"},
@@ -26,7 +28,10 @@ _SCHEMA = {
     "path": {"direction", "length"},
     "control": {"zeta", "base_acceleration", "nullspace", "mc_task", "mc_momentum"},
 }
-_OPTIONAL = {"": {"angle_unit", "control"},
+_OPTIONAL = {"": {"angle_unit", "mount", "locked", "control"},
+             "mount": {"mass", "inertia"},
+             # [base] names the URDF's own flexible joints; with a [mount] there may be none
+             "base": {"joints", "stiffness", "damping"},
              "control": {"zeta", "base_acceleration", "nullspace", "mc_task", "mc_momentum"}}
 _CHOICES = {"zeta": ("eq21", "eq37"), "base_acceleration": ("model", "delayed", "neglect"),
             "nullspace": ("pinv", "beta_n")}
@@ -110,6 +115,14 @@ class RobotModel:
         Unit vector of the straight tip path, world frame.
     path_length : float
         Length of the tip path (m).
+    mount : codegen.urdf.Mount or None
+        The flexible mount of ``[mount]``: its joints (``mount_<axis>``) are the first flexible
+        coordinates.
+    locked : tuple of (str, float)
+        Joints of ``[locked]`` and the value they are held at (rad or m).
+    urdf_text : str or None
+        The derived URDF both Pinocchio models are built from (:mod:`codegen.urdf`), or None when
+        the URDF is used as it is (no mount, no locked or continuous joint).
     """
 
     name: str
@@ -131,6 +144,9 @@ class RobotModel:
     path_direction: np.ndarray
     path_length: float
     control: ControlOptions = ControlOptions()
+    mount: Mount | None = None
+    locked: tuple = ()
+    urdf_text: str | None = field(default=None, repr=False)
 
     @property
     def k(self):
@@ -213,24 +229,31 @@ def load_model(path):
     _check_keys(doc, "")
     for section in ("base", "arm", "end_effector", "posture", "path"):
         _check_keys(_table(doc, section), section)
-    if "control" in doc:
-        _check_keys(_table(doc, "control"), "control")
+    for section in ("mount", "control"):
+        if section in doc:
+            _check_keys(_table(doc, section), section)
 
     urdf = model_file.parent / _string(doc, "", "urdf")
     gravity = _vector(doc, "", "gravity", 3)
-    pin_model = _build_pin_model(urdf, gravity)
+    unit = _angle_unit(doc)
+    source = _read_urdf(urdf)
+    mount = _mount(doc)
+    locked = _locked(doc, source, unit)
+    urdf_text = source.derive(mount, locked) if source.needs_derivation(mount, locked) else None
+    pin_model = _build_pin_model(urdf, urdf_text, gravity)
 
     base, arm, ee = doc["base"], doc["arm"], doc["end_effector"]
-    flexible = _names(base, "base", "joints")
+    own_flexible, own_stiffness, own_damping = _base_joints(base, mount)
+    flexible = (mount.joints if mount else ()) + own_flexible
     actuated = _names(arm, "arm", "joints")
+    _check_not_locked(locked, own_flexible, actuated)
     kinds = _check_joints(pin_model, urdf, flexible, actuated)
     for section, key in (("base", "frame"), ("end_effector", "frame")):
         _check_frame(pin_model, urdf, section, _string(doc[section], section, key))
-    _check_inertias(pin_model, urdf)
+    _check_inertias(pin_model, urdf, skip=mount.joints if mount else ())
 
     k, n = len(flexible), len(actuated)
     task = _task(ee, k, n)
-    unit = _angle_unit(doc)
     q_rest = np.concatenate([
         _scaled(_vector(doc["posture"], "posture", "base", k), kinds[:k], unit),
         _scaled(_vector(doc["posture"], "posture", "arm", n), kinds[k:], unit),
@@ -248,8 +271,8 @@ def load_model(path):
         flexible_joints=flexible,
         actuated_joints=actuated,
         joint_kinds=kinds,
-        base_stiffness=_positive(base, "base", "stiffness", k, strict=True),
-        base_damping=_positive(base, "base", "damping", k, strict=False),
+        base_stiffness=np.concatenate([mount.stiffness, own_stiffness]) if mount else own_stiffness,
+        base_damping=np.concatenate([mount.damping, own_damping]) if mount else own_damping,
         arm_damping=_positive(arm, "arm", "damping", n, strict=False),
         torque_limit=_positive(arm, "arm", "torque_limit", n, strict=True),
         je_frame=base["frame"],
@@ -259,6 +282,9 @@ def load_model(path):
         path_direction=direction / np.linalg.norm(direction),
         path_length=_positive_scalar(doc["path"], "path", "length"),
         control=_control(doc.get("control", {}), task, k, n),
+        mount=mount,
+        locked=tuple(locked.items()),
+        urdf_text=urdf_text,
     )
 
 
@@ -269,7 +295,9 @@ def _resolve(path):
     if p.is_dir():
         p = p / "model.toml"
     if not p.is_file():
-        raise ModelFileError(f"model file not found: {p} (expected a model.toml or a model folder)")
+        known = ", ".join(discover_models()) or "none"
+        raise ModelFileError(f"model file not found: {p} (expected a model.toml, a model folder or "
+                             f"the name of a model in models/: {known})")
     return p.resolve()
 
 
@@ -368,14 +396,84 @@ def _model_name(doc, model_file):
     if not name.isidentifier() or not name.islower():
         raise ModelFileError(
             f"name must be a lower-case C identifier (it prefixes every generated symbol), got {name!r}")
+    if name != model_file.parent.name:
+        raise ModelFileError(
+            f"name = {name!r} but the model's folder is {model_file.parent.name!r}: they must be the "
+            "same (the Makefile and the scenarios find a model by its folder)")
     return name
 
 
-def _build_pin_model(urdf, gravity):
+def _read_urdf(urdf):
     if not urdf.is_file():
         raise ModelFileError(f"URDF not found: {urdf}")
+    return Urdf(urdf)
+
+
+def _mount(doc):
+    """``[mount]``: springs between the ground and the URDF's root link (codegen/urdf.py)."""
+    if "mount" not in doc:
+        return None
+    table = doc["mount"]
+    axes = table["axes"]
+    if not isinstance(axes, list) or not axes or not set(axes) <= set(MOUNT_AXES) or len(set(axes)) != len(axes):
+        raise ModelFileError(f"[mount].axes must list distinct axes of {list(MOUNT_AXES)}, got {axes!r}")
+    k = len(axes)
+    mass = table.get("mass", 0.0)
+    if not _is_number(mass) or mass < 0.0:
+        raise ParameterError(f"[mount].mass must be a non-negative number (kg), got {mass!r}")
+    inertia = _positive(table, "mount", "inertia", 3, strict=False) if "inertia" in table else np.zeros(3)
+    if inertia.any() and mass == 0.0:
+        raise ParameterError("[mount].inertia is that of the platform: it needs a positive [mount].mass")
+    return Mount(axes=tuple(axes), stiffness=_positive(table, "mount", "stiffness", k, strict=True),
+                 damping=_positive(table, "mount", "damping", k, strict=False), mass=float(mass),
+                 inertia=tuple(float(x) for x in inertia))
+
+
+def _locked(doc, source, angle_scale):
+    """``[locked]``: joint name -> value in SI units (revolute in angle_unit, prismatic in m)."""
+    table = doc.get("locked", {})
+    if not isinstance(table, dict):
+        raise ModelFileError(f"[locked] must be a table of joint = value, got {table!r}")
+    locked = {}
+    for name, value in table.items():
+        joint = source.joint(name)
+        if joint.kind is None:
+            raise ModelError(f"[locked].{name}: the joint is of type {joint.type!r}; only revolute, "
+                             "continuous and prismatic joints can be locked")
+        if not _is_number(value):
+            raise ModelFileError(f"[locked].{name} must be a finite number, got {value!r}")
+        locked[name] = float(value) * (angle_scale if joint.kind == "revolute" else 1.0)
+    return locked
+
+
+def _base_joints(base, mount):
+    """The URDF's own flexible joints of ``[base]``, their stiffness and damping (none with a mount)."""
+    own = ("joints", "stiffness", "damping")
+    missing = [key for key in own if key not in base]
+    if not missing:
+        joints = _names(base, "base", "joints")
+        return (joints, _positive(base, "base", "stiffness", len(joints), strict=True),
+                _positive(base, "base", "damping", len(joints), strict=False))
+    if mount is None or len(missing) < len(own):
+        hint = "" if mount else " (or declare the flexible coordinates as springs of a [mount])"
+        raise ModelFileError(f"missing key {missing[0]!r} in [base]{hint}")
+    return (), np.zeros(0), np.zeros(0)
+
+
+def _check_not_locked(locked, flexible, actuated):
+    for name in locked:
+        for section, names in (("base", flexible), ("arm", actuated)):
+            if name in names:
+                raise ModelError(f"joint {name!r} is in [locked] and in [{section}].joints: a locked "
+                                 "joint does not move; keep it in one of them")
+
+
+def _build_pin_model(urdf, urdf_text, gravity):
     try:
-        model = pin.buildModelFromUrdf(str(urdf))
+        if urdf_text is None:
+            model = pin.buildModelFromUrdf(str(urdf))
+        else:
+            model = pin.buildModelFromXML(urdf_text)
     except Exception as e:  # Pinocchio raises plain RuntimeError/ValueError on bad URDF
         raise ModelFileError(f"{urdf}: cannot build a Pinocchio model: {e}") from e
     model.gravity.linear = gravity
@@ -392,7 +490,8 @@ def _check_joints(model, urdf, flexible, actuated):
     unlisted = [j for j in tree_order if j not in listed]
     if unlisted:
         raise ModelError(
-            f"joint {unlisted[0]!r} of {urdf.name} is in neither [base].joints nor [arm].joints")
+            f"joint {unlisted[0]!r} of {urdf.name} is in neither [base].joints nor [arm].joints: list it "
+            "there (flexible or actuated) or hold it at a value in [locked]")
     if listed != tree_order:
         raise ModelError(
             f"joints must be listed in the URDF's tree order with the flexible ones first: "
@@ -403,7 +502,8 @@ def _check_joints(model, urdf, flexible, actuated):
         if shortname not in _ONE_DOF_JOINTS:
             raise ModelError(
                 f"joint {model.names[jid]!r} is of type {shortname}; only one-degree-of-freedom "
-                "revolute or prismatic joints are supported (a 'continuous' URDF joint has nq = 2)")
+                "joints are supported (URDF revolute, continuous, prismatic): make it fixed in a copy "
+                "of the URDF, and if it let the base move, declare those axes as a [mount]")
         kinds.append(_ONE_DOF_JOINTS[shortname])
     return tuple(kinds)
 
@@ -414,8 +514,11 @@ def _check_frame(model, urdf, section, frame):
         raise UnknownNameError(f"unknown frame {frame!r} in [{section}]: {urdf.name} has {names}")
 
 
-def _check_inertias(model, urdf):
+def _check_inertias(model, urdf, skip=()):
+    """Every moving body has a positive mass, but the massless links between the mount's springs."""
     for jid in range(1, model.njoints):
+        if model.names[jid] in skip:
+            continue
         inertia = model.inertias[jid]
         if inertia.mass <= 0.0:
             raise ParameterError(

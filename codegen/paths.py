@@ -35,6 +35,11 @@ def model_dir(name):
     return MODELS_DIR / name
 
 
+def discover_models(models_dir=MODELS_DIR):
+    """Names of the models in ``models/``: every folder holding a ``model.toml``, sorted."""
+    return sorted(p.parent.name for p in Path(models_dir).glob("*/model.toml"))
+
+
 def generated_dir(name):
     """Return the folder of the generated C for model ``name``."""
     return GENERATED_DIR / name

@@ -63,10 +63,13 @@ class Scenario:
 
 
 def scenario_path(ref):
-    """The file of scenario ``<model>/<name>``."""
+    """The file of scenario ``<model>/<name>``, or ``ref`` itself when it names a ``.toml`` file
+    (``<model folder>/scenarios/<name>.toml``: a model kept outside ``models/``)."""
+    if str(ref).endswith(".toml"):
+        return Path(ref)
     model, sep, name = str(ref).partition("/")
     if not sep or not model or not name:
-        raise ScenarioError(f"a scenario is named <model>/<name>, got {ref!r}")
+        raise ScenarioError(f"a scenario is named <model>/<name> or is a path to its .toml file, got {ref!r}")
     return model_dir(model) / "scenarios" / f"{name}.toml"
 
 
@@ -143,8 +146,9 @@ def load_scenario(ref):
 
     Parameters
     ----------
-    ref : str
-        ``<model>/<name>``, for ``models/<model>/scenarios/<name>.toml``.
+    ref : str or Path
+        ``<model>/<name>``, for ``models/<model>/scenarios/<name>.toml``, or the path of a
+        scenario file in the ``scenarios/`` folder of a model folder.
 
     Returns
     -------
@@ -168,7 +172,9 @@ def load_scenario(ref):
             if not isinstance(doc[section], dict):
                 raise ScenarioError(f"[{section}] must be a table")
             _check_keys(doc[section], section)
-    model = load_model(str(ref).partition("/")[0])
+    if path.parent.name != "scenarios":
+        raise ScenarioError(f"{path}: a scenario file lives in the scenarios/ folder of its model")
+    model = load_model(path.parent.parent)
     k, k_mom = model.k, model.control.momentum_rows(model.k)
     mo, ga, nb, li = doc["motion"], doc["gains"], doc["neighbourhood"], doc["limits"]
     params = {

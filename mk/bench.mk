@@ -1,6 +1,6 @@
 # `make bench` (issue 7): the generated C against numeric Pinocchio, CasADi's virtual machine,
 # the Python reference and MuJoCo, per model; writes out/bench.json and docs/performance.md.
-# Included by the main Makefile; uses its MODELS, PY, VENV, SETUP_STAMP, CC, GEN_CFLAGS.
+# Included by the main Makefile; uses its PY, VENV, SETUP_STAMP, CC, GEN_CFLAGS.
 #
 # Per model two harness executables, identical but for the build of the generated C they link:
 #   build/bench/<model>/harness_shipped  build/<model>/lib<model>.a, as `make runtime` builds it
@@ -32,14 +32,16 @@ BENCH_CASADI_CFLAGS = $(shell $(PY) bench/flags.py casadi-cflags)
 BENCH_MUJOCO_CFLAGS = $(shell $(PY) bench/flags.py mujoco-cflags)
 BENCH_LIBS = $(shell $(PY) bench/flags.py libs)
 BENCH_REPEATS ?= 51
-BENCH_EXES := $(foreach m,$(MODELS),$(BENCH_DIR)/$(m)/harness_shipped $(BENCH_DIR)/$(m)/harness_tuned)
+# The paper's two models: bench/run.py holds their reference loops and speed-up thresholds.
+BENCH_MODELS := planar3 jemrms_sfa
+BENCH_EXES := $(foreach m,$(BENCH_MODELS),$(BENCH_DIR)/$(m)/harness_shipped $(BENCH_DIR)/$(m)/harness_tuned)
 
 .PHONY: bench bench-build
 
 bench-build: $(BENCH_EXES)
 
 bench: bench-build
-	$(PY) bench/run.py --models $(MODELS) --repeats $(BENCH_REPEATS) \
+	$(PY) bench/run.py --models $(BENCH_MODELS) --repeats $(BENCH_REPEATS) \
 		--shipped-cflags "$(CC) $(GEN_CFLAGS)" --tuned-cflags "$(notdir $(BENCH_GEN_CC)) $(BENCH_GEN_CFLAGS)"
 
 # MuJoCo's C library and headers come in the mujoco-core wheel (PyPI); without it the bench runs
@@ -85,4 +87,4 @@ $(BENCH_DIR)/$(1)/harness_tuned: $(BENCH_DIR)/$(1)/harness.o $(BENCH_DIR)/$(1)/b
 		$(BENCH_DIR)/mujoco_rk4.o build/$(1)/libfbm_ctl.a $(BENCH_DIR)/$(1)/tuned/lib$(1).a
 	$(CXX) $$^ -o $$@ $$(BENCH_LIBS)
 endef
-$(foreach m,$(MODELS),$(eval $(call bench_model_rules,$(m))))
+$(foreach m,$(BENCH_MODELS),$(eval $(call bench_model_rules,$(m))))

@@ -7,6 +7,9 @@
 # Everything is built under build/<model>/flight/ (and build/<model>/tests/test_faults*); the
 # numbers of docs/flight.md are in build/<model>/flight/report.txt, printed at the end.
 
+# The models checked: every model under models/ (the folders of MODEL_DIRS are not checked).
+FLIGHT_MODELS := $(IN_TREE_MODELS)
+
 # The tools, from Debian's packages, installed only when one is missing (CI runs as root).
 FLIGHT_APT_PACKAGES := cppcheck gcc-arm-none-eabi libnewlib-arm-none-eabi valgrind clang
 FLIGHT_CLANG ?= clang
@@ -40,13 +43,13 @@ FUZZ_CHECK_RUNS ?= 200000
 FUZZ_SECONDS ?= 600
 FUZZ_OPTS = -seed=1 -max_len=8192 -timeout=10 -dict=tools/fuzz_params.dict -print_final_stats=1
 
-FLIGHT_REPORTS := $(foreach m,$(MODELS),build/$(m)/flight/report.txt)
+FLIGHT_REPORTS := $(foreach m,$(FLIGHT_MODELS),build/$(m)/flight/report.txt)
 
 .PHONY: check fuzz flight-tools
 
 check: $(FLIGHT_REPORTS)
 	@for r in $(FLIGHT_REPORTS); do echo "== $$r"; cat $$r; done
-	@echo "== check: every flight check passed for $(MODELS)"
+	@echo "== check: every flight check passed for $(FLIGHT_MODELS)"
 
 flight-tools:
 	@missing=""; \
@@ -64,7 +67,7 @@ flight-tools:
 	fi
 
 # Refused at compile time: casadi_real = float (runtime_c/fbm_model.h, docs/flight.md).
-FLIGHT_M1 := $(firstword $(MODELS))
+FLIGHT_M1 := $(firstword $(FLIGHT_MODELS))
 build/flight/single-precision.ok: runtime_c/fbm_model.h runtime_c/ctl.c $(MANIFESTS)
 	@mkdir -p $(@D)
 	@echo "== check: a single-precision build is refused with a message"
@@ -87,11 +90,11 @@ build/flight/checkers.ok: tools/selftest_checkers.py tools/stack_depth.py tools/
 build/flight/source-rules.ok: $(wildcard runtime_c/*.c runtime_c/*.h) $(MANIFESTS)
 	@mkdir -p $(@D)
 	@echo "== check: no goto, setjmp, longjmp or alloca in runtime_c/ and generated/"
-	@! grep -nwE 'goto|setjmp|longjmp|alloca' runtime_c/*.c runtime_c/*.h $(foreach m,$(MODELS),generated/$(m)/$(m).c)
+	@! grep -nwE 'goto|setjmp|longjmp|alloca' runtime_c/*.c runtime_c/*.h $(foreach m,$(FLIGHT_MODELS),generated/$(m)/$(m).c)
 	@touch $@
 
-fuzz: $(foreach m,$(MODELS),build/$(m)/flight/fuzz/fuzz_params build/$(m)/flight/params/.stamp)
-	@set -o pipefail; for m in $(MODELS); do \
+fuzz: $(foreach m,$(FLIGHT_MODELS),build/$(m)/flight/fuzz/fuzz_params build/$(m)/flight/params/.stamp)
+	@set -o pipefail; for m in $(FLIGHT_MODELS); do \
 		echo "== fuzz: sil_params_parse of $$m for $(FUZZ_SECONDS) s"; \
 		mkdir -p build/$$m/flight/fuzz/corpus; \
 		build/$$m/flight/fuzz/fuzz_params $(FUZZ_OPTS) -max_total_time=$(FUZZ_SECONDS) \
@@ -305,4 +308,4 @@ build/$(1)/flight/report.txt: build/flight/checkers.ok build/flight/single-preci
 		echo "$(1) scenarios under ASan+UBSan (twice, identical CSV) and valgrind: $$(FL_SCEN_$(1))"; \
 	} > $$@
 endef
-$(foreach m,$(MODELS),$(eval $(call flight_rules,$(m))))
+$(foreach m,$(FLIGHT_MODELS),$(eval $(call flight_rules,$(m))))

@@ -13,10 +13,11 @@ from codegen.contract import input_layout, pack_gains
 from codegen.derive.control import derive_control
 from codegen.emit.generate import generate
 from codegen.model import load_model
-from codegen.paths import REPO_ROOT, generated_dir
+from codegen.paths import REPO_ROOT, discover_models, generated_dir
 from codegen.derive.symbolic import derive
 
-SHIPPED_MODELS = ["planar3", "jemrms_sfa"]
+#: Every model under models/ (each folder with a model.toml).
+SHIPPED_MODELS = discover_models()
 #: Every model the generic tests run on: the shipped ones and a fixture kept outside models/.
 ALL_MODELS = SHIPPED_MODELS + [fixture_models.NAME]
 N_STATES = 128
@@ -63,7 +64,7 @@ def scenario_out(tmp_path_factory):
 def fixture_build(tmp_path_factory):
     """The fixture model written, generated and compiled in a temporary folder."""
     root = tmp_path_factory.mktemp(fixture_models.NAME)
-    model_file = fixture_models.write_fixture(root / "model")
+    model_file = fixture_models.write_fixture(root / fixture_models.NAME)
     folder = generate(model_file, destination=root / "generated")
     library = fixture_models.compile_shared(folder, root / "lib" / f"lib{fixture_models.NAME}.so")
     return model_file, folder, library

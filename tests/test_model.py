@@ -58,6 +58,7 @@ BAD_MODEL_FILES = [
     ('joints = ["joint1", "joint2", "joint3"]', 'joints = ["joint1", "joint2"]', ModelError,
      "'joint3' of planar3.urdf is in neither"),
     ('name = "planar3"', 'name = "Planar 3"', ModelFileError, "lower-case C identifier"),
+    ('name = "planar3"', 'name = "planar4"', ModelFileError, "the model's folder is 'planar3'"),
     ('angle_unit = "deg"', 'angle_unit = "grad"', ModelFileError, "angle_unit must be one of"),
     ('urdf = "planar3.urdf"', 'urdf = "missing.urdf"', ModelFileError, "URDF not found"),
 ]
@@ -73,9 +74,9 @@ def test_bad_model_file_raises_a_typed_error_naming_the_problem(planar3_copy, ol
 BAD_URDFS = [
     ('<mass value="1.0"/>', '<mass value="0.0"/>', ParameterError, "positive mass"),
     ('<mass value="1.0"/>', '<mass value="-2.0"/>', ParameterError, "positive mass"),
-    ('<joint name="joint2" type="revolute">', '<joint name="joint2" type="continuous">', ModelError,
-     "only one-degree-of-freedom"),
-    ("</robot>", "", ModelFileError, "cannot build a Pinocchio model"),
+    ('<joint name="joint2" type="revolute">', '<joint name="joint2" type="floating">', ModelError,
+     "only one-degree-of-freedom joints are supported .* declare those axes as a \\[mount\\]"),
+    ("</robot>", "", ModelFileError, "not a URDF: malformed XML"),
 ]
 
 

@@ -123,7 +123,8 @@ def pinocchio_functions(model, bridge=BRIDGE_EXE):
     Parameters
     ----------
     model : RobotModel
-        A validated model.
+        A validated model; the bridge reads its URDF, or the URDF derived from it
+        (``model.urdf_text``) written into a temporary folder.
     bridge : Path
         The bridge executable.
 
@@ -138,7 +139,11 @@ def pinocchio_functions(model, bridge=BRIDGE_EXE):
         raise BridgeError(f"the bridge {bridge} is not built; run `make setup`")
     frames = sorted({model.ee_frame, model.je_frame})
     with tempfile.TemporaryDirectory() as out:
-        cmd = [str(bridge), str(model.urdf), out, "--gravity", *(repr(float(g)) for g in model.gravity)]
+        urdf = model.urdf
+        if model.urdf_text is not None:  # the URDF derived from the vendor's (codegen/urdf.py)
+            urdf = Path(out) / f"{model.name}.urdf"
+            urdf.write_text(model.urdf_text)
+        cmd = [str(bridge), str(urdf), out, "--gravity", *(repr(float(g)) for g in model.gravity)]
         for frame in frames:
             cmd += ["--frame", frame]
         cmd += ["--subtree", model.subtree_joint]

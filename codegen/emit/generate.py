@@ -7,7 +7,9 @@ repository is: the same inputs give byte-identical files, and a run that would w
 bytes leaves the files alone (it only touches the manifest, Make's stamp).
 
 Two digests tie the files to what made them: the input hash (the model file, the URDF and the
-tool versions: what the user changes) and the code digest (the generated C and its header:
+tool versions: what the user changes; a URDF derived from the vendor's, with a mount or locked
+joints, is a function of those two files and is written beside the C as ``<model>.urdf``) and
+the code digest (the generated C and its header:
 what the generator made of them). A change of the generator's sources that does not change the C
 changes neither.
 """
@@ -143,6 +145,7 @@ def manifest(model, functions, digest, work, code):
         "code_digest": code,
         "model_file": relative(model.model_file),
         "urdf": relative(model.urdf),
+        **_derivation(model),
         "source": f"generated/{name}/{name}.c",
         "header": f"generated/{name}/{name}.h",
         "dims_header": f"generated/{name}/{name}_model.h",
@@ -177,6 +180,21 @@ def manifest(model, functions, digest, work, code):
         "conventions": " ".join(CONVENTIONS.split()),
         "control_conventions": " ".join(CONTROL_CONVENTIONS.split()),
         "functions": [_function_entry(f, work) for f in functions.values()],
+    }
+
+
+def _derivation(model):
+    """Manifest entries of a model whose URDF was derived (mount, locked joints, continuous
+    joints: codegen/urdf.py); none for a URDF used as it is."""
+    if model.urdf_text is None:
+        return {}
+    mount = model.mount
+    return {
+        "derived_urdf": f"generated/{model.name}/{model.name}.urdf",
+        "mount": None if mount is None else {
+            "joints": list(mount.joints), "stiffness": mount.stiffness.tolist(),
+            "damping": mount.damping.tolist(), "mass": mount.mass, "inertia": list(mount.inertia)},
+        "locked_joints": dict(model.locked),
     }
 
 
@@ -272,6 +290,8 @@ def write_generated(model, functions, folder):
             work = work_sizes(text, functions)
         texts[suffix] = _banner(model, digest) + text
         path.write_text(texts[suffix])
+    if model.urdf_text is not None:
+        (folder / f"{model.name}.urdf").write_text(model.urdf_text)
     code = code_digest(texts[".c"], texts[".h"])
     (folder / f"{model.name}_model.h").write_text(dims_header(model, functions, digest, work, code))
     text = json.dumps(manifest(model, functions, digest, work, code), indent=2, sort_keys=False) + "\n"
@@ -282,7 +302,7 @@ def _temporary_prefix(name):
     return f".tmp-{name}-"
 
 
-def generate(model_ref, destination=None):
+def generate(model_ref, destination=None, into=None):
     """Generate the C code of a model.
 
     Parameters
@@ -293,6 +313,8 @@ def generate(model_ref, destination=None):
         Output folder; ``generated/<model>/`` by default.  Replaced as a whole, and only when
         generation succeeded; left as it is (the manifest touched) when the new files are the
         same bytes.
+    into : Path, optional
+        A parent folder instead: the output is ``into/<model>/`` (ignored with ``destination``).
 
     Returns
     -------
@@ -302,7 +324,9 @@ def generate(model_ref, destination=None):
     model = load_model(model_ref)
     pin_functions = pinocchio_functions(model)
     functions = {**derive(model, pin_functions), **derive_control(model, pin_functions)}
-    destination = Path(destination) if destination else generated_dir(model.name)
+    if destination is None:
+        destination = Path(into) / model.name if into else generated_dir(model.name)
+    destination = Path(destination)
     parent = destination.parent
     parent.mkdir(parents=True, exist_ok=True)
     with exclusive(parent / f".lock-{destination.name}"):

@@ -105,6 +105,35 @@ def jemrms_comparison(runs, d_max, title):
     return _finish(fig, axes, title)
 
 
+def _deflection_units(model):
+    """Scale and unit of the base deflections: mm, deg, or SI when the base mixes both."""
+    kinds = set(model.joint_kinds[: model.k])
+    if kinds == {"prismatic"}:
+        return 1e3, "mm"
+    if kinds == {"revolute"}:
+        return np.degrees(1.0), "deg"
+    return 1.0, "m or rad"
+
+
+def run_overview(runs, model, title):
+    """Any model's runs overlaid (up to three), neighbourhoods shaded: the base deflections, the
+    tip error, the singularity measure, the reaction margin, the joint rates and the torques."""
+    scale, unit = _deflection_units(model)
+    rest, k = model.q_rest, model.k
+    fig, axes = plt.subplots(3, 2, figsize=(11, 8.5), sharex=True)
+    panels = [
+        (lambda r: r.stack("q")[:, :k] - rest[:k], f"base deflection ({unit})", scale, False),
+        (lambda r: r.stack("tip") - r.stack("tip_ref")[:, :3], "tip error x, y, z (mm)", 1e3, True),
+        (lambda r: r["detA"], "det A" if model.m + k == model.n else "det(A A^T)", 1.0, False),
+        (lambda r: r["margin"], "reaction margin", 1.0, False),
+        (lambda r: r.stack("v")[:, k:], "joint rates (rad/s or m/s)", 1.0, True),
+        (lambda r: r.stack("tau"), "torques (N m or N)", 1.0, False),
+    ]
+    for ax, (values, ylabel, factor, robust) in zip(axes.ravel(), panels):
+        _plot(ax, runs, values, ylabel, factor, robust)
+    return _finish(fig, axes, title)
+
+
 def _planar_kinematics(model):
     """Link lengths and the second joint's offset, read from the URDF (joint origins)."""
     pm = model.pin_model

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import html
+import os
 from pathlib import Path
 
 import casadi as ca
@@ -29,10 +30,19 @@ COMPARISONS = (
 SCENARIOS = tuple(dict.fromkeys([ref for _, refs, _, _ in COMPARISONS for ref in refs] + list(outcomes.SCENARIOS)))
 SNAPSHOT_TIMES = (0.0, 2.0, 4.0, 6.0, 8.0)
 
-_CSS = """body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}
-table{border-collapse:collapse;margin:0.5em 0}td,th{border:1px solid #bbb;padding:3px 8px;font-size:90%}
+#: Readable from a phone to a wide screen: the text column at most 1100 px, figures scaled down
+#: to it, a wide table scrolled inside its own box rather than the page.
+_CSS = """body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222;line-height:1.4}
+.scroll{overflow-x:auto}table{border-collapse:collapse;margin:0.5em 0}
+td,th{border:1px solid #bbb;padding:3px 8px;font-size:90%}
 th{background:#eee}.pass{color:#070;font-weight:bold}.fail{color:#b00;font-weight:bold}
-img{max-width:100%}code{background:#f4f4f4}"""
+img{max-width:100%;height:auto;display:block}code{background:#f4f4f4;overflow-wrap:anywhere}"""
+
+
+def _head(title):
+    return (f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
+            f"<meta name='viewport' content='width=device-width, initial-scale=1'>"
+            f"<title>{html.escape(title)}</title><style>{_CSS}</style></head><body>")
 
 
 def _figure(kind, runs, title):
@@ -66,10 +76,10 @@ def _metrics_table(runs):
 
 
 def _table(head, rows):
-    out = ["<table><tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in head) + "</tr>"]
+    out = ["<div class='scroll'><table><tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in head) + "</tr>"]
     for row in rows:
         out.append("<tr>" + "".join(f"<td>{cell}</td>" for cell in row) + "</tr>")
-    return "\n".join(out + ["</table>"])
+    return "\n".join(out + ["</table></div>"])
 
 
 def _verdict(passed):
@@ -114,8 +124,7 @@ def write_report(out_dir=OUT_DIR, analysis=None):
     make_figures(runs, out_dir)
     results = outcomes.evaluate(runs)
     passed = sum(o.passed for o in results)
-    parts = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>Reaction control report</title>"
-             f"<style>{_CSS}</style></head><body>",
+    parts = [_head("Reaction control report"),
              "<h1>Hara, Sato, Kanamiya (2012) reproduced: the paper's six simulations</h1>",
              f"<p>Generated C controllers and the fixed-step C runtime (software in the loop, RK4 plant "
              f"at the control step). codegen {__version__}, CasADi {ca.__version__}, Pinocchio "
@@ -140,11 +149,80 @@ def write_report(out_dir=OUT_DIR, analysis=None):
               "<img src='figures/fig_singularity_locus.png' alt='locus'>",
               "<p>Computed from the generated <code>planar3_detA</code> and <code>planar3_tip</code>: the tip "
               "positions where det A = 0 with the first joint at its current angle.</p>"]
-    if analysis is not None and Path(analysis).is_file():
-        link = Path(analysis).resolve().relative_to(out_dir.resolve()).as_posix()
-        parts.append(f"<h2>Stability analysis</h2><p>Linearised closed loop along the runs, switching "
-                     f"LMI: <a href='{link}'>{link}</a></p>")
+    parts += _analysis_link(analysis, out_dir)
     parts.append(f"<p>Logs: {', '.join(relative(out_dir / (r + '.csv')) for r in SCENARIOS)}.</p></body></html>")
     path = out_dir / "report.html"
     path.write_text("\n".join(parts) + "\n")
     return path, results
+
+
+def _analysis_link(analysis, folder):
+    """A link to the stability analysis from a page in ``folder``, when it exists."""
+    if analysis is None or not Path(analysis).is_file():
+        return []
+    link = Path(os.path.relpath(Path(analysis).resolve(), Path(folder).resolve())).as_posix()
+    return [f"<h2>Stability analysis</h2><p>Linearised closed loop along the runs, switching "
+            f"LMI: <a href='{link}'>{html.escape(link)}</a></p>"]
+
+
+def _model_table(model):
+    locked = ", ".join(f"{name} = {value:.4g}" for name, value in model.locked) or "none"
+    mount = ", ".join(model.mount.axes) if model.mount else "none"
+    rows = [("flexible coordinates (k = %d)" % model.k, ", ".join(model.flexible_joints)),
+            ("mount springs", mount),
+            ("actuated joints (n = %d)" % model.n, ", ".join(model.actuated_joints)),
+            ("locked joints (rad or m)", locked),
+            ("tip, task (m = %d)" % model.m, f"{model.ee_frame}: {', '.join(model.task)}"),
+            ("base stiffness, damping", f"{model.base_stiffness.tolist()}, {model.base_damping.tolist()}"),
+            ("path", f"{model.path_length:.4g} m along {model.path_direction.round(4).tolist()}")]
+    return _table(("model", relative(model.model_file)), [(html.escape(a), html.escape(b)) for a, b in rows])
+
+
+def write_run_report(refs, out_dir=OUT_DIR, log_dir=None, analysis=None):
+    """Figures and ``out_dir/<model>/report.html`` for runs of any one model.
+
+    Parameters
+    ----------
+    refs : sequence of str
+        Scenarios of one model (``<model>/<name>`` or paths of scenario files), run before.
+    out_dir : Path
+        The report goes to ``out_dir/<model>/report.html``, its figures beside it in ``figures/``.
+    log_dir : Path, optional
+        Where the logs are (``<model>/<name>.csv``); ``out_dir`` by default.
+    analysis : Path, optional
+        A stability-analysis page to link to, if it exists.
+
+    Returns
+    -------
+    Path
+        The report.
+    """
+    scenarios = [load_scenario(ref) for ref in refs]
+    model = scenarios[0].model
+    others = sorted({s.model.name for s in scenarios} - {model.name})
+    if others:
+        raise ValueError(f"a run report covers one model; got {model.name} and {', '.join(others)}")
+    log_root = Path(log_dir) if log_dir else Path(out_dir)
+    runs = [load_run(s.ref, log_root) for s in scenarios]
+    folder = Path(out_dir) / model.name
+    parts = [_head(f"{model.name}: runs"), f"<h1>{html.escape(model.name)}: runs of the generated controller</h1>",
+             f"<p>Generated C controller and the fixed-step C runtime (software in the loop, RK4 plant at the "
+             f"control step). codegen {__version__}, CasADi {ca.__version__}, Pinocchio {pin.__version__}.</p>",
+             _model_table(model)]
+    for i in range(0, len(runs), 3):  # up to three runs overlaid per figure
+        group, name = runs[i:i + 3], f"fig_runs_{i // 3 + 1}"
+        title = ", ".join(run.ref for run in group)
+        figures.save(figures.run_overview(group, model, title), folder / "figures" / name)
+        parts += [f"<h2>{html.escape(title)}</h2>",
+                  "".join(f"<p><code>{html.escape(s.ref)}</code>: {html.escape(s.description)}</p>"
+                          for s in scenarios[i:i + 3]),
+                  f"<img src='figures/{name}.png' alt='{html.escape(title)}'>",
+                  f"<p><a href='figures/{name}.svg'>SVG</a>. Shaded: the neighbourhood of the dynamic singularity "
+                  "(red: first run, blue: second, green: third).</p>",
+                  _metrics_table(group)]
+    parts += _analysis_link(analysis, folder)
+    logs = ", ".join(html.escape(relative(log_root / f"{s.ref}.csv")) for s in scenarios)
+    parts.append(f"<p>Logs: {logs}.</p></body></html>")
+    path = folder / "report.html"
+    path.write_text("\n".join(parts) + "\n")
+    return path
