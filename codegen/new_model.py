@@ -243,6 +243,11 @@ def draft(name, urdf, mount_axes=("x", "y"), flexible=(), tip=None):
         if name_ not in on_chain:
             raise ModelError(f"--flexible {name_!r} is not a joint between the root and the tip {tip!r}")
     moving = [j for j in source.joints if j.type != "fixed"]
+    for joint in moving:
+        if joint.kind is None:
+            raise ModelError(f"joint {joint.name!r} of {source.path.name} is of type {joint.type!r}: the tool handles "
+                             "revolute, continuous and prismatic joints; make it fixed in a copy of the URDF, and "
+                             "declare a base that moves on springs with --mount")
     locked = {j.name: _rest(j) for j in moving if j.name not in on_chain}
     arm_joints = [j for j in chain if j.type != "fixed" and j.name not in flexible]
     mount = Mount(axes=tuple(mount_axes), stiffness=np.ones(len(mount_axes)),
@@ -255,7 +260,7 @@ def draft(name, urdf, mount_axes=("x", "y"), flexible=(), tip=None):
     arm = [n for n in order if n in {j.name for j in arm_joints}]
     flexible = [n for n in order if n in set(flexible)]
     kinds = {**{f"mount_{a}": MOUNT_AXES[a][0] for a in mount_axes},
-             **{j.name: j.kind or j.type for j in source.joints}}
+             **{j.name: j.kind for j in moving}}
     by_name = {j.name: j for j in source.joints}
     task = _task_rows(len(arm), k)
     posture, bend = _posture(numeric, [by_name[n] for n in arm], k, task)
@@ -321,9 +326,9 @@ def _record(d, guessed_tip, bend):
         "the middle of each joint's limits (0 for a continuous joint)"
         + (f", every other joint turned by {bend:+g} rad because the middle is singular" if bend else ""))
     add("[posture].base", "all 0", "the spring's rest position, where every run starts")
-    add("[path]", f"{_num(d.length, 3)} m along {_list(d.direction, 3)}",
-        f"{100 * PATH_FRACTION:g} % of the tip's distance from the root, horizontally towards the root's axis: "
-        "check det A along it with `fbm path-scan`")
+    add("[path].direction", _list(d.direction, 3), "horizontally towards the root's axis")
+    add("[path].length", f"{_num(d.length, 3)} m", f"{100 * PATH_FRACTION:g} % of the tip's distance from the "
+        "root: check det A along the path with `fbm path-scan`")
     add("scenarios/first.toml [gains]", f"kp = {_num(TIP_BANDWIDTH ** 2)}, kd = {_num(2 * TIP_BANDWIDTH)}, "
         f"kvs for a base damping ratio of {100 * VS_DAMPING_RATIO:g} %",
         f"a tip loop at {TIP_BANDWIDTH:g} rad/s, critically damped, well above the motion's")

@@ -12,7 +12,7 @@ def test_help_lists_every_command(capsys):
         main(["--help"])
     assert info.value.code == 0
     out = capsys.readouterr().out
-    for command in ("build-bridge", "generate", "path-scan", "run-scan"):
+    for command in ("build-bridge", "generate", "new-model", "path-scan", "run-scan", "simulate", "report"):
         assert command in out
 
 
@@ -26,3 +26,15 @@ def test_every_command_has_a_handler():
 def test_unknown_model_gives_a_clear_error(capsys):
     assert main(["generate", "no_such_model"]) == 1
     assert "model file not found" in capsys.readouterr().err
+
+
+def test_new_model_needs_a_urdf(capsys):
+    with pytest.raises(SystemExit):
+        main(["new-model", "arm"])
+    assert "--urdf" in capsys.readouterr().err
+
+
+def test_new_model_reports_a_missing_urdf(tmp_path, capsys):
+    assert main(["new-model", "arm", "--urdf", str(tmp_path / "none.urdf"), "--into", str(tmp_path)]) == 1
+    assert "URDF not found" in capsys.readouterr().err
+    assert not (tmp_path / "arm").exists()
