@@ -51,7 +51,7 @@ PAPER_SCENARIOS := planar3/slow_vs planar3/slow_vs_off planar3/fast_vs_off plana
 	jemrms_sfa/sim_a jemrms_sfa/sim_b jemrms_sfa/sim_b_printed jemrms_sfa/sim_b_auto
 PAPER_LOGS := $(PAPER_SCENARIOS:%=out/%.json)
 
-.PHONY: setup generate runtime ctests test demo clean help path-scan sim simulate report analyze
+.PHONY: setup generate runtime ctests test demo clean help path-scan sim simulate report analyze example browser
 
 help:
 	@echo "make setup     venv, Python packages, the Pinocchio-CasADi bridge (once)"
@@ -63,6 +63,7 @@ help:
 	@echo "make analyze   linearised stability analysis along those runs (out/analysis/)"
 	@echo "make report    figures and out/report.html from those logs"
 	@echo "make demo      set-up, generation, build, the runs, analysis, figures, report (default target)"
+	@echo "make example   docs/own-robot.md on the Franka Panda (installs example-robot-data): models/panda/, out/panda/"
 
 setup: $(SETUP_STAMP) $(BRIDGE)
 
@@ -142,7 +143,11 @@ sim: runtime
 
 ctests: $(CTEST_EXES)
 
-test: runtime ctests check bench-build
+# The suite opens the analysis page and the report in Chromium (tests/test_browser.py): both are
+# written first, the analysis before the report that links it.
+test: runtime ctests check bench-build browser
+	@$(MAKE) --no-print-directory analyze
+	@$(MAKE) --no-print-directory report
 	$(PY) -m pytest
 
 demo: runtime analyze report
@@ -150,5 +155,40 @@ demo: runtime analyze report
 
 clean:
 	rm -rf build out
+
+# The walk of docs/own-robot.md on a real robot: the Franka Panda URDF of the example-robot-data
+# package (PyPI, about 130 MB, installed on demand, not part of `test`) on a 2-DOF flexible mount.
+# models/panda/ is written once (by `fbm new-model`) and then left as it is.
+EXAMPLE_PACKAGE := example-robot-data==6.0.0
+EXAMPLE_STAMP := $(VENV)/.example-robot-data
+EXAMPLE_URDF = $(shell $(PY) -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')/cmeel.prefix/share/example-robot-data/robots/panda_description/urdf/panda.urdf
+
+$(EXAMPLE_STAMP): | $(SETUP_STAMP)
+	@echo "== example: installing $(EXAMPLE_PACKAGE) (about 130 MB)"
+	$(PY) -m pip install --quiet $(EXAMPLE_PACKAGE)
+	touch $@
+
+models/panda/model.toml: | $(EXAMPLE_STAMP) $(BRIDGE)
+	@echo "== example: fbm new-model panda from the Panda URDF, on a mount of springs along x and y"
+	$(FBM) new-model panda --urdf $(EXAMPLE_URDF) --mount x,y
+
+example: models/panda/model.toml
+	@echo "== example: generate and build (models/panda/ is discovered like any model)"
+	@$(MAKE) --no-print-directory build/panda/fbm_sil build/panda/libpanda.so
+	$(FBM) path-scan panda
+	$(FBM) simulate panda/first
+	$(FBM) analyze panda/first --out out/panda --logs out
+	$(FBM) report panda/first
+	@echo "== example done: open out/panda/report.html"
+
+# Headless Chromium for the browser test of the reports (Debian's package, installed when missing;
+# CI runs as root).
+CHROMIUM := /usr/bin/chromium
+$(CHROMIUM):
+	@echo "== browser: installing chromium from Debian (the browser test of the reports)"
+	@if [ "$$(id -u)" != 0 ]; then echo "browser: not root: run 'apt-get install -y chromium' as root"; exit 1; fi
+	apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y chromium
+
+browser: $(CHROMIUM)
 include mk/bench.mk
 include mk/flight.mk

@@ -87,6 +87,7 @@ class Draft:
         return len(self.mount_axes) + len(self.flexible)
 
 
+
 def _num(x, digits=4):
     """A number as TOML, rounded to ``digits`` significant figures, always a float."""
     x = float(x)
@@ -332,6 +333,12 @@ def _record(d, guessed_tip, bend):
     add("scenarios/first.toml [gains]", f"kp = {_num(TIP_BANDWIDTH ** 2)}, kd = {_num(2 * TIP_BANDWIDTH)}, "
         f"kvs for a base damping ratio of {100 * VS_DAMPING_RATIO:g} %",
         f"a tip loop at {TIP_BANDWIDTH:g} rad/s, critically damped, well above the motion's")
+    add("scenarios/first.toml [gains].kl", "0, self_motion_damping = \"never\"",
+        "the paper's law; where `fbm analyze` finds the self-motion of VS unstable, set kl (1/s) and "
+        "self_motion_damping = \"always\" (docs/design.md)")
+    add("scenarios/first.toml [initial].deflection", "all 0",
+        "the motion alone excites the base; a deflected start asks the reaction null space for more (the "
+        "VS law's joint rates grow as the reaction margin falls): raise it step by step")
     add("scenarios/first.toml [limits]", "0.05 / 0.1 (m or rad), 10 / 20 (m/s or rad/s)",
         "the plant's breakdown and the controller's refusal: set them from the real structure")
 
@@ -493,7 +500,7 @@ def scenario_toml(d):
         "plant_max_rate = 10.0       # m/s or rad/s on any coordinate: breakdown",
         "",
         "[initial]",
-        f"deflection = {_list(deflection)}   # m or rad, the base's deflection at the start",
+        f"deflection = {_list(deflection)}   # m or rad, the base's deflection at the start (assumption)",
         "",
     ])
 

@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+from types import SimpleNamespace
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -68,6 +72,40 @@ def fixture_build(tmp_path_factory):
     folder = generate(model_file, destination=root / "generated")
     library = fixture_models.compile_shared(folder, root / "lib" / f"lib{fixture_models.NAME}.so")
     return model_file, folder, library
+
+
+def make(*targets, **variables):
+    """Run the project's Makefile as a user would (outside any make running this test)."""
+    env = {k: v for k, v in os.environ.items() if k not in ("MAKEFLAGS", "MFLAGS", "MAKELEVEL")}
+    command = ["make", "-C", str(REPO_ROOT), "--no-print-directory",
+               *(f"{key}={value}" for key, value in variables.items()), *map(str, targets)]
+    result = subprocess.run(command, capture_output=True, text=True, env=env, timeout=900)
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+    return result.stdout
+
+
+@pytest.fixture(scope="session")
+def vendor(tmp_path_factory):
+    """The own-robot walk in a temporary folder, as a user runs it: ``fbm new-model`` on the
+    vendor-style URDF of fixture_models, make (generate, build), one SIL run of the first scenario."""
+    from codegen.cli import main
+    from codegen.sim.simulate import run_scenario
+
+    root = tmp_path_factory.mktemp("own_robot")
+    name = fixture_models.VENDOR_NAME
+    urdf = fixture_models.write_vendor_urdf(root / "vendor")
+    assert main(["new-model", name, "--urdf", str(urdf), "--into", str(root / "models")]) == 0
+    folder = root / "models" / name
+    build, generated = root / "build" / name, root / "generated" / name
+    make(build / "fbm_sil", build / f"lib{name}.so", MODEL_DIRS=folder, GEN_DIR=root / "generated",
+         BUILD_DIR=root / "build")
+    scenario = folder / "scenarios" / "first.toml"
+    metrics = run_scenario(scenario, out_dir=root / "out", progress=False, executable=build / "fbm_sil")
+    model = load_model(folder)
+    reference = fixture_models.pinocchio_reference(urdf, ("x", "y"), dict(model.locked), model.gravity)
+    return SimpleNamespace(root=root, urdf=urdf, folder=folder, generated=generated, build=build,
+                           scenario=scenario, metrics=metrics, model=model, reference=reference,
+                           compiled=load_compiled(name, generated, build / f"lib{name}.so"))
 
 
 @pytest.fixture(scope="session", params=ALL_MODELS)

@@ -4,60 +4,24 @@ generated functions against numeric Pinocchio built independently of the tool.""
 
 from __future__ import annotations
 
-import os
-import subprocess
-from types import SimpleNamespace
-
 import numpy as np
 import pinocchio as pin
 import pytest
 
 import fixture_models as fx
-from codegen.cli import main
-from codegen.emit.compiled import load_compiled
 from codegen.emit.generate import generate
 from codegen.errors import ModelError
 from codegen.logs import load_run
 from codegen.model import load_model
 from codegen.new_model import new_model
-from codegen.paths import REPO_ROOT
 from codegen.reference.loop import ReferenceLoop
 from codegen.scenario import load_scenario
-from codegen.sim.simulate import run_scenario
 
 from conftest import assert_rel
 
 NAME = fx.VENDOR_NAME
 FINGERS = ("finger_left_joint", "finger_right_joint")
-
-
-def make(*targets, **variables):
-    """Run the project's Makefile as a user would (outside any make running this test)."""
-    env = {k: v for k, v in os.environ.items() if k not in ("MAKEFLAGS", "MFLAGS", "MAKELEVEL")}
-    command = ["make", "-C", str(REPO_ROOT), "--no-print-directory",
-               *(f"{key}={value}" for key, value in variables.items()), *map(str, targets)]
-    result = subprocess.run(command, capture_output=True, text=True, env=env, timeout=900)
-    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
-    return result.stdout
-
-
-@pytest.fixture(scope="session")
-def vendor(tmp_path_factory):
-    """The whole walk in a temporary folder: new-model, make (generate, build), one SIL run."""
-    root = tmp_path_factory.mktemp("own_robot")
-    urdf = fx.write_vendor_urdf(root / "vendor")
-    assert main(["new-model", NAME, "--urdf", str(urdf), "--into", str(root / "models")]) == 0
-    folder = root / "models" / NAME
-    build, generated = root / "build" / NAME, root / "generated" / NAME
-    make(build / "fbm_sil", build / f"lib{NAME}.so", MODEL_DIRS=folder, GEN_DIR=root / "generated",
-         BUILD_DIR=root / "build")
-    scenario = folder / "scenarios" / "first.toml"
-    metrics = run_scenario(scenario, out_dir=root / "out", progress=False, executable=build / "fbm_sil")
-    model = load_model(folder)
-    reference = fx.pinocchio_reference(urdf, ("x", "y"), dict(model.locked), model.gravity)
-    return SimpleNamespace(root=root, urdf=urdf, folder=folder, generated=generated, build=build,
-                           scenario=scenario, metrics=metrics, model=model, reference=reference,
-                           compiled=load_compiled(NAME, generated, build / f"lib{NAME}.so"))
+# The walk itself (new-model, make, one SIL run) is the session fixture `vendor` of conftest.py.
 
 
 def test_new_model_reads_what_the_urdf_says_and_guesses_the_rest(vendor):
