@@ -42,8 +42,10 @@ def _cmd_new_model(args):
     print(f"  actuated  {', '.join(model.actuated_joints)} (n = {model.n})")
     print(f"  locked    {', '.join(name for name, _ in model.locked) or 'none'}")
     print(f"  tip       {model.ee_frame}, task {', '.join(model.task)} (m = {model.m})")
-    print(f"the assumptions to fill in: {relative(folder / 'README.md')}; then `make runtime` "
-          f"and `fbm simulate {args.name}/first`")
+    in_tree = folder.resolve().parent == MODELS_DIR.resolve()
+    build = "make runtime" if in_tree else f"make runtime MODEL_DIRS={folder}"
+    first = f"{args.name}/first" if in_tree else str(folder / "scenarios" / "first.toml")
+    print(f"the assumptions to fill in: {relative(folder / 'README.md')}; then `{build}` and `fbm simulate {first}`")
 
 
 def _axes(text):

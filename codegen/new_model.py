@@ -29,6 +29,7 @@ import json
 import math
 import shutil
 import tempfile
+import textwrap
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -509,12 +510,17 @@ def readme(d, urdf_name):
     """The text of the model's README: what was read, what was assumed."""
     rows = "\n".join(f"| `{a.key}` | {a.value} | {a.reason} |" for a in d.assumptions)
     locked = ", ".join(d.locked) or "none"
+    mount = (f"a mount of springs along {', '.join(d.mount_axes)} under the root link `{d.source.root}`"
+             if d.mount_axes else "no mount")
+    flexible = f", the URDF's flexible joints {', '.join(d.flexible)}" if d.flexible else ""
+    summary = textwrap.fill(
+        f"Written by `fbm new-model` from `{urdf_name}` (copied here unchanged). The controller is derived "
+        f"from that URDF with what `model.toml` adds: {mount}{flexible}; the locked joints ({locked}); the "
+        f"actuated joints {', '.join(d.arm)} (n = {len(d.arm)}); the tip `{d.tip}` tracking "
+        f"{', '.join(d.task)} (m = {len(d.task)}).", 96)
     return f"""# {d.name}: {d.source.tree.getroot().get('name', d.name)} on a flexible mount
 
-Written by `fbm new-model` from `{urdf_name}` (copied here unchanged). The controller is derived
-from that URDF with what `model.toml` adds: {"a mount of springs along " + ", ".join(d.mount_axes) + " under the root link `" + d.source.root + "`" if d.mount_axes else "no mount"}{", the URDF's flexible joints " + ", ".join(d.flexible) if d.flexible else ""};
-the locked joints ({locked}); the actuated joints {", ".join(d.arm)} (n = {len(d.arm)}); the tip
-`{d.tip}` tracking {", ".join(d.task)} (m = {len(d.task)}).
+{summary}
 
 ## Read from the URDF
 
@@ -534,12 +540,14 @@ with a measured or computed one and write its source here.
 ## Next steps
 
 ```
-make runtime                        # generate generated/{d.name}/ and build build/{d.name}/
-.venv/bin/fbm path-scan {d.name}        # det A along the path
-.venv/bin/fbm simulate {d.name}/first   # the first run with the C runtime, logs in out/{d.name}/
-.venv/bin/fbm analyze {d.name}/first    # poles and damping along the run, out/analysis/
-.venv/bin/fbm report {d.name}/first     # figures and out/{d.name}/report.html
+make runtime                          # generated/{d.name}/ and build/{d.name}/ (the model is discovered)
+.venv/bin/fbm path-scan {d.name}          # det A along the path
+.venv/bin/fbm simulate {d.name}/first     # the first run with the C runtime, logs in out/{d.name}/
+.venv/bin/fbm analyze {d.name}/first --out out/{d.name} --logs out   # poles, damping: out/{d.name}/analysis/
+.venv/bin/fbm report {d.name}/first       # figures and out/{d.name}/report.html
 ```
+
+The walk, step by step, and what to fill in: `docs/own-robot.md`.
 """
 
 
