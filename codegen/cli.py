@@ -87,11 +87,15 @@ def _cmd_simulate(args):
 def _scenario_refs(names):
     """Scenario arguments: ``<model>/<name>`` or a scenario file as they are, ``<model>`` for all of
     its scenarios."""
-    from .scenario import list_scenarios
+    from .scenario import ScenarioError, list_scenarios
 
     refs = []
     for ref in names:
-        refs += [ref] if "/" in ref or ref.endswith(".toml") else list_scenarios(ref)
+        found = [ref] if "/" in ref or ref.endswith(".toml") else list_scenarios(ref)
+        if not found:
+            raise ScenarioError(f"no scenario of a model {ref!r}: expected <model>/<name>, a scenario file, "
+                                f"or a model with files in models/{ref}/scenarios/")
+        refs += found
     return refs
 
 

@@ -124,7 +124,8 @@ class Urdf:
         raise UnknownNameError(f"unknown joint {name!r}: {self.path.name} has the moving joints {moving}")
 
     def needs_derivation(self, mount, locked):
-        """Whether the URDF can be used as it is (no mount, no locked joint, no continuous joint)."""
+        """Whether a URDF must be derived: a mount, a locked joint or a continuous joint (else the
+        file is read as it is)."""
         return mount is not None or bool(locked) or any(j.type == "continuous" for j in self.joints)
 
     def derive(self, mount, locked):

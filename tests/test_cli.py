@@ -38,3 +38,8 @@ def test_new_model_reports_a_missing_urdf(tmp_path, capsys):
     assert main(["new-model", "arm", "--urdf", str(tmp_path / "none.urdf"), "--into", str(tmp_path)]) == 1
     assert "URDF not found" in capsys.readouterr().err
     assert not (tmp_path / "arm").exists()
+
+
+def test_a_model_without_scenarios_is_an_error(capsys):
+    assert main(["simulate", "no_such_model"]) == 1
+    assert "no scenario of a model 'no_such_model'" in capsys.readouterr().err
