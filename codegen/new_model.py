@@ -305,7 +305,10 @@ def _record(d, guessed_tip, bend):
     def add(key, value, reason):
         d.assumptions.append(Assumption(key, value, reason))
 
-    add("gravity", "[0, 0, -9.81] m/s^2", "on the ground, the URDF's z up; [0, 0, 0] in orbit or for a horizontal arm")
+    loaded = [a for a in d.mount_axes if a in ("z", "rx", "ry")]
+    add("gravity", "[0, 0, -9.81] m/s^2", "on the ground, the URDF's z up; [0, 0, 0] in orbit or for a horizontal arm"
+        + (f". It loads the springs along {', '.join(loaded)}: a run starts at the springs' rest, so the base "
+           "first sags under the robot's weight (stiffen them, or start without gravity)" if loaded else ""))
     if d.mount_axes:
         add("[mount].axes", ", ".join(d.mount_axes), "the directions the base gives way in (given to new-model)")
         add("[mount].stiffness", _list(d.stiffness[: len(d.mount_axes)], 3),
