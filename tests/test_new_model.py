@@ -17,7 +17,7 @@ from codegen.new_model import new_model
 from codegen.reference.loop import ReferenceLoop
 from codegen.scenario import load_scenario
 
-from conftest import assert_rel
+from helpers import assert_rel
 
 NAME = fx.VENDOR_NAME
 FINGERS = ("finger_left_joint", "finger_right_joint")

@@ -17,7 +17,7 @@ outputs
     [0, 1], the dimensionless distance of the VS law from its singularity: docs/design.md),
     ``momentum`` (k_mom, the momentum ``ctrl_mc`` holds, for sample-and-hold).
 
-The laws (section 2 of the SPEC; eq. N are the paper's):
+The laws (docs/method.md; eq. N are the paper's):
 
 * resolved acceleration, eq. 15: ``Vdot_r = Vdot_d + K_d (V_d - V_e) + K_p e`` in the world
   frame, ``e = [p_d - p; e_R]`` with the orientation error
@@ -36,6 +36,10 @@ The laws (section 2 of the SPEC; eq. N are the paper's):
 * VS off: the null-space term removed (``beta = 0``, eq. 26);
 * MC (eqs. 13, 16, 28-32, 38): ``qddot_r = A_mc^+ ([rhs_mc; F_r - Hdot_mom qdot])`` with the
   kept tip rows and the momentum rows, ``F_r = K_mc (mom_hold - L_mom)``, no null-space term;
+* SR, the switching-free law (ours, docs/design.md): ``qddot_r = J_e^+ rhs + P_Je z``,
+  ``z = B^# K_vs v_b - K_L (P_Je - P_Je B^# B) qdot`` with ``B = H_bm P_Je`` and the damped
+  inverse ``B^# = B^T (B B^T + lambda^2 I)^-1``, ``lambda`` rising as the reaction margin falls
+  below ``sr_eps``; no ``Hdot_bm qdot`` in the reaction;
 * computed torque, eq. 17: ``tau = H_m qddot_r + c_m + D_m qdot + H_bm^T Vdot_b`` with ``c_m``
   from RNEA (or, the same value, ``rnea(q, v, [Vdot_b; qddot_r])[k:] + D_m qdot``, whichever
   has fewer operations).  With ``base_acceleration = model``, ``Vdot_b`` solves the base row of eq. 1 with
@@ -50,25 +54,16 @@ import numpy as np
 
 from .equivalence import sx_function
 from ..contract import MODES, REF, gain_slices, input_layout, output_layout
-from .linalg import MinNormSolver, cofactor_null_vector, frobenius_margin, signed_det, solve_square
+from .linalg import (MinNormSolver, blockdiag_rotation, cofactor_null_vector, damped_least_squares,
+                     frobenius_margin, signed_det, solve_square, vee_skew)
 from .symbolic import momentum_matrix
-
-
-def _blockdiag(R):
-    Z = ca.SX.zeros(3, 3)
-    return ca.vertcat(ca.horzcat(R, Z), ca.horzcat(Z, R))
-
-
-def _vee_skew(R):
-    """``vee((R - R^T) / 2)``: ``sin(angle) axis`` of a rotation matrix."""
-    return 0.5 * ca.vertcat(R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1])
 
 
 class _Quantities:
     """The model quantities every mode needs, as SX expressions of the inputs."""
 
     def __init__(self, model, pf, syms, coupling_rate="rnea"):
-        k, n = model.k, model.n
+        k = model.k
         self.model = model
         q, v = syms["q_all"], syms["v_all"]
         self.q, self.v, self.qdot, self.v_b = q, v, v[k:], v[:k]
@@ -78,7 +73,7 @@ class _Quantities:
         self.c_b, self.c_m = b[:k], b[k:]
         p, R, J_w, _, drift = pf[f"frame_{model.ee_frame}"](q, v)
         R_b = pf[f"frame_{model.je_frame}"](q, v)[1]
-        to_base = _blockdiag(R_b.T)
+        to_base = blockdiag_rotation(R_b.T)
         rows = list(model.task_rows)
         self.J_e = ca.mtimes(to_base, J_w[:, k:])[rows, :]
         self.J_eb = ca.mtimes(to_base, J_w[:, :k])[rows, :]
@@ -120,7 +115,7 @@ class _Quantities:
     def _reference(self, ref, gains, p, R, J_w, to_base, rows):
         p_d, R_d = ref[REF["p_d"]], ca.reshape(ref[REF["R_d"]], 3, 3)
         V_d, A_d = ref[REF["V_d"]], ref[REF["Vdot_d"]]
-        error = ca.vertcat(p_d - p, _vee_skew(ca.mtimes(R_d, R.T)))
+        error = ca.vertcat(p_d - p, vee_skew(ca.mtimes(R_d, R.T)))
         V_e = ca.mtimes(J_w, self.v)
         g = gain_slices(self.model)
         Vdot_r = A_d + gains[g["kd"]] * (V_d - V_e) + gains[g["kp"]] * error
@@ -193,6 +188,34 @@ def _self_motion_damping(Q, gains, tail):
     return [t - K_L * ui for t, ui in zip(tail, u)]
 
 
+def _sr_damping(Q, gains):
+    """``lambda^2`` of the SR law's damped inverse, in the units of ``B B^T``: zero while the
+    reaction margin is above ``sr_eps``, rising smoothly (C^1) to ``(sr_lambda |H_bm|_F)^2`` where
+    it vanishes: ``(sr_lambda |H_bm|_F)^2 (1 - (margin / sr_eps)^2)^2`` below ``sr_eps``."""
+    g = gain_slices(Q.model)
+    eps, lam = gains[g["sr_eps"]], gains[g["sr_lambda"]]
+    x = Q.margin / ca.fmax(eps, 1e-300)
+    shape = ca.if_else(x < 1, (1 - x * x) ** 2, 0)
+    norm2 = ca.sumsqr(Q.H_bm)
+    return lam * lam * norm2 * shape
+
+
+def _sr_tail(Q, gains):
+    """Null-space coordinates of the switching-free law (ours, docs/design.md):
+    ``z = B^# w - K_L (I - B^# B) Q_2^T qdot`` with ``B = H_bm Q_2``, the damped inverse
+    ``B^# = (B^T B + lambda^2 I)^-1 B^T`` (:func:`_sr_damping`,
+    :func:`codegen.derive.linalg.damped_least_squares`) and ``w = K_vs v_b - h Hdot_bm qdot``
+    with ``h = sr_h`` (0 by default: the velocity-product term of eq. 21 left out), the
+    self-motion damped on what the reaction leaves."""
+    g = gain_slices(Q.model)
+    B = Q.B
+    u = ca.vertcat(*Q.J_solver.rotated(Q.qdot.T)[0][Q.J_solver.m:])  # Q_2^T qdot
+    w = gains[g["kvs"]] * Q.v_b - gains[g["sr_h"]] * Q.Hbmdot_qdot
+    reaction, reached = damped_least_squares(B, _sr_damping(Q, gains), [w, ca.mtimes(B, u)])
+    z = reaction - gains[g["kl"]] * (u - reached)
+    return [z[i] for i in range(z.size1())]
+
+
 def _qddot_r(Q, mode, syms):
     """Commanded joint acceleration of one mode, as an :class:`_Affine` of ``Vdot_b``."""
     model, k, gains = Q.model, Q.model.k, syms["gains"]
@@ -210,6 +233,8 @@ def _qddot_r(Q, mode, syms):
             w = w + ca.mtimes(Q.H_bm, Q.J_solver.solve(Q.Jedot_qdot))
         tail, extra = _nullspace_term(Q, w)
         return _Affine(Q.J_solver, rhs0, E, _self_motion_damping(Q, gains, tail), extra)
+    if mode == "sr":
+        return _Affine(Q.J_solver, rhs0, E, _sr_tail(Q, gains))
     return _Affine(Q.J_solver, rhs0, E)
 
 
