@@ -82,6 +82,8 @@ def vendor(tmp_path_factory):
 def model(request):
     if request.param == fixture_models.NAME:
         return load_model(request.getfixturevalue("fixture_build")[0])
+    if request.param == fixture_models.VENDOR_NAME:
+        return request.getfixturevalue("vendor").model
     return load_model(request.param)
 
 
@@ -90,6 +92,9 @@ def generated_files(model, request):
     """(folder of the generated C, built shared library) of the model under test."""
     if model.name == fixture_models.NAME:
         return request.getfixturevalue("fixture_build")[1:]
+    if model.name == fixture_models.VENDOR_NAME:
+        vendor = request.getfixturevalue("vendor")
+        return vendor.generated, vendor.build / f"lib{model.name}.so"
     return generated_dir(model.name), REPO_ROOT / "build" / model.name / f"lib{model.name}.so"
 
 

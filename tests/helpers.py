@@ -16,8 +16,10 @@ from codegen.paths import discover_models
 
 #: Every model under models/ (each folder with a model.toml).
 SHIPPED_MODELS = discover_models()
-#: Every model the generic tests run on: the shipped ones and a fixture kept outside models/.
-ALL_MODELS = SHIPPED_MODELS + [fixture_models.NAME]
+#: Every model the generic tests run on: the shipped ones and two kept outside models/, the 4R
+#: arm on an x-y base and the vendor-style URDF taken through `fbm new-model` (a mount, a locked
+#: gripper, a continuous joint; more null-space directions than flexible coordinates).
+ALL_MODELS = SHIPPED_MODELS + [fixture_models.NAME, fixture_models.VENDOR_NAME]
 N_STATES = 128
 
 

@@ -140,10 +140,11 @@ def test_mc_commands_the_momentum_rate(model, symbolic, reference):
 
 def test_sr_without_damping_is_the_printed_vs(model, symbolic):
     # The switching-free law with no damping of its reaction (sr_eps = 0), eq. 21's Hdot_bm qdot
-    # kept (sr_h = 1) and no self-motion damping is the VS law of eqs. 19, 21: the same qddot_r
-    # wherever A is square (B = H_bm Q_2 invertible; a minimum-norm B^+ is another convention)
-    if model.control.zeta == "eq37" or model.m + model.k != model.n:
-        pytest.skip("only eq. 21 with a square A has the same null-space term")
+    # kept (sr_h = 1) and no self-motion damping is the VS law of eqs. 19, 21: the same qddot_r,
+    # where A is square (B = H_bm Q_2 invertible) and where the arm has more null-space directions
+    # than flexible coordinates (both then take the minimum-norm B^+ w)
+    if model.control.zeta == "eq37":
+        pytest.skip("only eq. 21 has the same null-space term")
     g = gain_slices(model)
     for inputs in random_control_inputs(model, 16, seed=3):
         gains = inputs["gains"].copy()

@@ -6,7 +6,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from codegen.derive.linalg import gram_det, signed_det
+from codegen.derive.linalg import damped_least_squares, gram_det, signed_det
 
 
 def _det_function(n):
@@ -65,3 +65,18 @@ def test_gram_det_of_a_wide_matrix():
 def test_signed_det_rejects_a_non_square_matrix():
     with pytest.raises(ValueError, match="square"):
         signed_det(ca.SX.sym("A", 2, 3))
+
+
+@pytest.mark.parametrize("k,r", [(1, 1), (3, 3), (3, 2), (1, 3), (2, 4), (3, 6)])
+@pytest.mark.parametrize("lam2", [0.0, 1e-3, 0.5])
+def test_damped_least_squares_is_the_damped_inverse_for_any_shape(k, r, lam2):
+    """``B^T (B B^T + lam2 I)^-1 b`` (= ``(B^T B + lam2 I)^-1 B^T b``) against numpy, for square,
+    tall and wide ``B``; undamped, the least-squares or the minimum-norm solution ``B^+ b``."""
+    B, b, lam = ca.SX.sym("B", k, r), ca.SX.sym("b", k), ca.SX.sym("lam2")
+    f = ca.Function("dls", [B, b, lam], damped_least_squares(B, lam, [b]))
+    rng = np.random.default_rng(10 * k + r)
+    for _ in range(20):
+        Bn, bn = rng.normal(size=(k, r)), rng.normal(size=k)
+        expected = (np.linalg.pinv(Bn) @ bn if lam2 == 0.0
+                    else np.linalg.solve(Bn.T @ Bn + lam2 * np.eye(r), Bn.T @ bn))
+        np.testing.assert_allclose(np.array(f(Bn, bn, lam2)).ravel(), expected, rtol=1e-9, atol=1e-11)

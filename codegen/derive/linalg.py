@@ -304,6 +304,30 @@ def frobenius_margin(H, B):
     return k * ca.sqrt(ca.fmax(det_s, 0) / trace_adj) / norm_h
 
 
+def _damped_minimum_norm(B, lam2, rhs):
+    """``B^T (B B^T + lam2 I)^-1 b`` for a wide ``B`` (k < r: an arm with more null-space
+    directions than flexible coordinates), where the QR of ``[B; sqrt(lam2) I]`` has a zero pivot
+    when ``lam2 = 0``. ``[B^T; sqrt(lam2) I] = Q [R; 0]`` (Householder, (r + k) x k) gives
+    ``B B^T + lam2 I = R^T R`` and ``B^T = Q_1 R`` (``Q_1`` the first r rows of Q's first k
+    columns), so the solution is ``Q_1 R^-T b``: one triangular solve and the reflections, the
+    conditioning that of ``B^T``. Undamped, with ``B`` of full row rank, the minimum-norm ``B^+ b``."""
+    k, r = B.size1(), B.size2()
+    R, reflections = _householder_qr(ca.vertcat(B.T, ca.sqrt(lam2) * ca.SX.eye(k)))
+    out = []
+    for b in rhs:
+        y = [None] * k
+        for i in range(k):  # R^T y = b
+            acc = b[i]
+            for j in range(i):
+                acc = acc - R[j][i] * y[j]
+            y[i] = acc / R[i][i]
+        z = y + [ca.SX(0)] * r
+        for reflection in reversed(reflections):  # z <- Q [y; 0]
+            _reflect(reflection, z)
+        out.append(ca.vertcat(*z[:r]))
+    return out
+
+
 def damped_least_squares(B, lam2, rhs):
     """``(B^T B + lam2 I)^-1 B^T b`` for each column ``b`` of ``rhs``: the minimiser of
     ``|B z - b|^2 + lam2 |z|^2``, by a Householder QR of ``[B; sqrt(lam2) I]`` (rows >= cols).
@@ -311,7 +335,8 @@ def damped_least_squares(B, lam2, rhs):
     No normal equations: the conditioning is that of ``[B; sqrt(lam2) I]``, not its square, which
     is what keeps the undamped case (``lam2 = 0``, ``B`` square or tall with full column rank,
     then ``B^+ b``) as accurate as a solve with ``B`` itself. Equal to ``B^T (B B^T + lam2 I)^-1 b``
-    (the same damped inverse written from the other side).
+    (the same damped inverse written from the other side), which is how a wide ``B`` is solved
+    (:func:`_damped_minimum_norm`: undamped, the minimum-norm solution).
 
     Parameters
     ----------
@@ -324,6 +349,8 @@ def damped_least_squares(B, lam2, rhs):
     list of casadi.SX columns (r)
     """
     k, r = B.size1(), B.size2()
+    if k < r:
+        return _damped_minimum_norm(B, lam2, rhs)
     M = ca.vertcat(B, ca.sqrt(lam2) * ca.SX.eye(r))
     R, reflections = _householder_qr(M)
     out = []
