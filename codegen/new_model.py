@@ -17,7 +17,8 @@ The guesses, each an assumption listed in the README:
   mass (or its inertia about the axis) at the first posture, damping ratio 2 %;
 * the first posture: the middle of each joint's limits (0 for a continuous joint), bent a
   little where that posture is singular for the task;
-* the task: the tip's position (``x, y, z``), or its full pose when the arm has ``k + 6`` joints;
+* the task: the tip's position (``x, y, z``), its full pose when the arm has ``k + 6`` joints, its
+  position in the plane (``x, y``) when it has ``k + 2``;
 * the path: 20 % of the tip's distance from the root, horizontally towards the root's axis;
 * the first scenario: vibration suppression throughout, a 5 s motion and 1 s of rest, a tip
   loop at 20 rad/s, and ``K_vs`` raising the base's damping ratio to about 30 %.
@@ -169,8 +170,10 @@ def _task_rows(n, k):
         return ("x", "y", "z", "wx", "wy", "wz")
     if n >= k + 3:
         return ("x", "y", "z")
+    if n >= k + 2:
+        return ("x", "y")
     raise ModelError(f"the arm has n = {n} actuated joints and the base k = {k} flexible coordinates: "
-                     f"a task of the tip's position needs n >= k + 3; declare fewer mount axes (--mount)")
+                     f"a task of the tip's position needs n >= k + 2; declare fewer springs (--mount, --flexible)")
 
 
 class _Numeric:
@@ -320,7 +323,8 @@ def _record(d, guessed_tip, bend):
     if d.flexible:
         add("[base].stiffness, [base].damping", "as for the mount", "the same guesses for the URDF's flexible joints")
     add("[end_effector].frame", d.tip, "chosen by its name" if guessed_tip else "given to new-model")
-    add("[end_effector].task", ", ".join(d.task), "the tip's position" if len(d.task) == 3 else "the tip's pose")
+    add("[end_effector].task", ", ".join(d.task), {2: "the tip's position in the plane x, y (the arm has n = k + 2 "
+                                                       "joints)", 3: "the tip's position", 6: "the tip's pose"}[len(d.task)])
     if d.locked:
         add("[locked]", ", ".join(f"{n} = {_num(_deg(d.kinds[n], v))}" for n, v in d.locked.items()),
             f"joints off the chain from the root to {d.tip} (a gripper, another branch), held at 0 or at the "
