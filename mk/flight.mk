@@ -7,8 +7,10 @@
 # Everything is built under build/<model>/flight/ (and build/<model>/tests/test_faults*); the
 # numbers of docs/flight.md are in build/<model>/flight/report.txt, printed at the end.
 
-# The models checked: every model under models/ (the folders of MODEL_DIRS are not checked).
-FLIGHT_MODELS := $(IN_TREE_MODELS)
+# The models checked: the paper's two. The fault injection (runtime_c/tests/test_faults.c)
+# assumes a square A whose det A changes sign, which a redundant arm (m + k < n) does not have;
+# `make check FLIGHT_MODELS="<model> ..."` runs every check on other models of models/.
+FLIGHT_MODELS ?= planar3 jemrms_sfa
 
 # The tools, from Debian's packages, installed only when one is missing (CI runs as root).
 FLIGHT_APT_PACKAGES := cppcheck gcc-arm-none-eabi libnewlib-arm-none-eabi valgrind clang
