@@ -11,7 +11,16 @@ PY := $(VENV)/bin/python
 FBM := $(VENV)/bin/fbm
 SETUP_STAMP := $(VENV)/.installed
 BRIDGE := build/bridge/pin_casadi_bridge
-MODELS := planar3 jemrms_sfa
+# Models are discovered: every models/<name>/model.toml, plus the folders given as
+# MODEL_DIRS="path/to/arm ..." (models kept elsewhere; a folder's name is its model's name).
+# GEN_DIR and BUILD_DIR say where the per-model rules below write (the checks and the bench of
+# mk/ keep generated/ and build/); the tests build a model in a temporary folder with them.
+MODEL_DIRS ?=
+GEN_DIR ?= generated
+BUILD_DIR ?= build
+IN_TREE_MODELS := $(patsubst models/%/model.toml,%,$(wildcard models/*/model.toml))
+MODEL_FOLDERS := $(IN_TREE_MODELS:%=models/%) $(patsubst %/,%,$(MODEL_DIRS))
+MODELS := $(notdir $(MODEL_FOLDERS))
 
 CC ?= cc
 # Generated code: CasADi's own bar, strict C99; -Wno-unused-parameter is the one documented
@@ -36,11 +45,11 @@ CTESTS_DOUBLE := test_traj test_plant test_supervisor
 # What generation runs: a change here reruns `fbm generate`, which leaves the files alone when
 # the C it makes is the same (their digests cover the model's inputs and the C, not these).
 GEN_SOURCES := $(wildcard codegen/*.py codegen/derive/*.py codegen/emit/*.py) codegen/derive/bridge/pin_casadi_bridge.cpp
-SHARED_LIBS := $(foreach m,$(MODELS),build/$(m)/lib$(m).so)
-STATIC_LIBS := $(foreach m,$(MODELS),build/$(m)/lib$(m).a)
-SIL_EXES := $(foreach m,$(MODELS),build/$(m)/fbm_sil)
-CTEST_EXES := $(foreach m,$(MODELS),$(foreach t,$(CTESTS) $(CTESTS_DOUBLE),build/$(m)/tests/$(t)))
-MANIFESTS := $(foreach m,$(MODELS),generated/$(m)/manifest.json)
+SHARED_LIBS := $(foreach m,$(MODELS),$(BUILD_DIR)/$(m)/lib$(m).so)
+STATIC_LIBS := $(foreach m,$(MODELS),$(BUILD_DIR)/$(m)/lib$(m).a)
+SIL_EXES := $(foreach m,$(MODELS),$(BUILD_DIR)/$(m)/fbm_sil)
+CTEST_EXES := $(foreach m,$(MODELS),$(foreach t,$(CTESTS) $(CTESTS_DOUBLE),$(BUILD_DIR)/$(m)/tests/$(t)))
+MANIFESTS := $(foreach m,$(MODELS),$(GEN_DIR)/$(m)/manifest.json)
 # The paper's six simulations, the two other versions of Sim. B and the switching-free law on the
 # paper's paths (the report reads their logs).
 PAPER_SCENARIOS := planar3/slow_vs planar3/slow_vs_off planar3/fast_vs_off planar3/fast_mc \
@@ -48,7 +57,8 @@ PAPER_SCENARIOS := planar3/slow_vs planar3/slow_vs_off planar3/fast_vs_off plana
 	planar3/slow_sr planar3/fast_sr planar3/fast_sr_retime jemrms_sfa/sim_sr
 PAPER_LOGS := $(PAPER_SCENARIOS:%=out/%.json)
 
-.PHONY: setup generate runtime ctests test test-py demo clean help path-scan sim simulate report analyze sweep
+.PHONY: setup generate runtime ctests test test-py demo clean help path-scan sim simulate report analyze \
+	sweep example browser
 
 help:
 	@echo "make setup     venv, Python packages, the Pinocchio-CasADi bridge (once)"
@@ -63,6 +73,7 @@ help:
 	@echo "make report    figures and out/report.html from those logs"
 	@echo "make sweep     the paper's switching and the switching-free law on 20 paths per model (docs/sweep.md)"
 	@echo "make demo      set-up, generation, build, the runs, analysis, figures, report (default target)"
+	@echo "make example   docs/own-robot.md on the Franka Panda (installs example-robot-data): models/panda/, out/panda/"
 
 setup: $(SETUP_STAMP) $(BRIDGE)
 
@@ -81,44 +92,45 @@ generate: $(MANIFESTS)
 
 runtime: $(SHARED_LIBS) $(STATIC_LIBS) $(SIL_EXES)
 
-# Per model: the manifest stands for generated/<model>/ (written last, in one atomic move).
+# Per model ($(1): its name, $(2): its folder): the manifest stands for the generated folder
+# (written last, in one atomic move).
 define model_rules
-generated/$(1)/manifest.json: models/$(1)/model.toml $(wildcard models/$(1)/*.urdf) $(GEN_SOURCES) $(BRIDGE) | $(SETUP_STAMP)
+$(GEN_DIR)/$(1)/manifest.json: $(2)/model.toml $(wildcard $(2)/*.urdf) $(GEN_SOURCES) $(BRIDGE) | $(SETUP_STAMP)
 	@echo "== generate: $(1)"
-	$(FBM) generate $(1)
+	$(FBM) generate $(2) --into $(GEN_DIR)
 
-build/$(1)/$(1).o: generated/$(1)/manifest.json
+$(BUILD_DIR)/$(1)/$(1).o: $(GEN_DIR)/$(1)/manifest.json
 	@mkdir -p $$(@D)
-	$(CC) $(GEN_CFLAGS) -c generated/$(1)/$(1).c -o $$@
+	$(CC) $(GEN_CFLAGS) -c $$(<D)/$(1).c -o $$@
 
-build/$(1)/lib$(1).so: build/$(1)/$(1).o
+$(BUILD_DIR)/$(1)/lib$(1).so: $(BUILD_DIR)/$(1)/$(1).o
 	$(CC) -shared $$< -o $$@ -lm
 
-build/$(1)/lib$(1).a: build/$(1)/$(1).o
+$(BUILD_DIR)/$(1)/lib$(1).a: $(BUILD_DIR)/$(1)/$(1).o
 	rm -f $$@ && ar rcs $$@ $$<
 
-build/$(1)/runtime/%.o: runtime_c/%.c $(RUNTIME_HEADERS) generated/$(1)/manifest.json
+$(BUILD_DIR)/$(1)/runtime/%.o: runtime_c/%.c $(RUNTIME_HEADERS) $(GEN_DIR)/$(1)/manifest.json
 	@mkdir -p $$(@D)
-	$(CC) $(RUNTIME_CFLAGS) -DFBM_MODEL_HEADER='"$(1)_model.h"' -Igenerated/$(1) -Iruntime_c -c $$< -o $$@
+	$(CC) $(RUNTIME_CFLAGS) -DFBM_MODEL_HEADER='"$(1)_model.h"' -I$(GEN_DIR)/$(1) -Iruntime_c -c $$< -o $$@
 
-build/$(1)/libfbm_ctl.a: $(foreach s,$(RUNTIME_LIB_SRC),build/$(1)/runtime/$(s:.c=.o))
+$(BUILD_DIR)/$(1)/libfbm_ctl.a: $(foreach s,$(RUNTIME_LIB_SRC),$(BUILD_DIR)/$(1)/runtime/$(s:.c=.o))
 	rm -f $$@ && ar rcs $$@ $$^
 
-build/$(1)/fbm_sil: build/$(1)/runtime/sil.o build/$(1)/libfbm_ctl.a build/$(1)/lib$(1).a
+$(BUILD_DIR)/$(1)/fbm_sil: $(BUILD_DIR)/$(1)/runtime/sil.o $(BUILD_DIR)/$(1)/libfbm_ctl.a $(BUILD_DIR)/$(1)/lib$(1).a
 	$(CC) $$^ -o $$@ -lm
 
-build/$(1)/tests/%: runtime_c/tests/%.c $(addprefix runtime_c/,$(RUNTIME_LIB_SRC)) $(RUNTIME_HEADERS) $(TEST_HEADERS) build/$(1)/lib$(1).a
+$(BUILD_DIR)/$(1)/tests/%: runtime_c/tests/%.c $(addprefix runtime_c/,$(RUNTIME_LIB_SRC)) $(RUNTIME_HEADERS) $(TEST_HEADERS) $(BUILD_DIR)/$(1)/lib$(1).a
 	@mkdir -p $$(@D)
-	$(CC) $(CTEST_CFLAGS) -DFBM_MODEL_HEADER='"$(1)_model.h"' -Igenerated/$(1) -Iruntime_c \
-		$$< $(addprefix runtime_c/,$(RUNTIME_LIB_SRC)) build/$(1)/lib$(1).a -o $$@ -lm
+	$(CC) $(CTEST_CFLAGS) -DFBM_MODEL_HEADER='"$(1)_model.h"' -I$(GEN_DIR)/$(1) -Iruntime_c \
+		$$< $(addprefix runtime_c/,$(RUNTIME_LIB_SRC)) $(BUILD_DIR)/$(1)/lib$(1).a -o $$@ -lm
 
-$(foreach t,$(CTESTS_DOUBLE),build/$(1)/tests/$(t)): build/$(1)/tests/%: runtime_c/tests/%.c runtime_c/tests/model_double.c \
-		$(addprefix runtime_c/,$(RUNTIME_LIB_SRC)) $(RUNTIME_HEADERS) $(TEST_HEADERS) generated/$(1)/manifest.json
+$(foreach t,$(CTESTS_DOUBLE),$(BUILD_DIR)/$(1)/tests/$(t)): $(BUILD_DIR)/$(1)/tests/%: runtime_c/tests/%.c runtime_c/tests/model_double.c \
+		$(addprefix runtime_c/,$(RUNTIME_LIB_SRC)) $(RUNTIME_HEADERS) $(TEST_HEADERS) $(GEN_DIR)/$(1)/manifest.json
 	@mkdir -p $$(@D)
-	$(CC) $(CTEST_CFLAGS) -DFBM_MODEL_HEADER='"$(1)_model.h"' -Igenerated/$(1) -Iruntime_c \
+	$(CC) $(CTEST_CFLAGS) -DFBM_MODEL_HEADER='"$(1)_model.h"' -I$(GEN_DIR)/$(1) -Iruntime_c \
 		$$< runtime_c/tests/model_double.c $(addprefix runtime_c/,$(RUNTIME_LIB_SRC)) -o $$@ -lm
 endef
-$(foreach m,$(MODELS),$(eval $(call model_rules,$(m))))
+$(foreach f,$(MODEL_FOLDERS),$(eval $(call model_rules,$(notdir $(f)),$(f))))
 
 # One log per scenario, rerun when its scenario file, the model's runtime or the model changes.
 define scenario_rule
@@ -127,10 +139,11 @@ out/$(1).json: models/$(dir $(1))scenarios/$(notdir $(1)).toml build/$(dir $(1))
 endef
 $(foreach s,$(PAPER_SCENARIOS),$(eval $(call scenario_rule,$(s))))
 
-# The path sweep (docs/sweep.md): 20 paths per model, the paper's switching and the switching-free
-# law on each (a few minutes; not part of test).
+# The path sweep (docs/sweep.md): 20 paths per model with a sweep.toml, the paper's switching and
+# the switching-free law on each (a few minutes; not part of test).
+SWEEP_MODELS := $(patsubst models/%/sweep.toml,%,$(wildcard models/*/sweep.toml))
 sweep: runtime
-	$(FBM) sweep $(MODELS) --markdown docs/sweep.md
+	$(FBM) sweep $(SWEEP_MODELS) --markdown docs/sweep.md
 
 path-scan: runtime
 	@for m in $(MODELS); do echo "== det A along the path of $$m"; $(FBM) path-scan $$m; done
@@ -152,8 +165,12 @@ sim: runtime
 
 ctests: $(CTEST_EXES)
 
-# The whole suite, everything built first (a missing build is then a failure, not a skip).
-test: runtime ctests check bench-build
+# The whole suite, everything built first (a missing build is then a failure, not a skip). The
+# suite opens the analysis page and the report in Chromium (tests/test_browser.py): both are
+# written first, the analysis before the report that links it.
+test: runtime ctests check bench-build browser
+	@$(MAKE) --no-print-directory analyze
+	@$(MAKE) --no-print-directory report
 	FBM_REQUIRE_BUILDS=1 $(PY) -m pytest
 
 # The Python suite on the libraries alone: what needs the C tests or the bench harness skips
@@ -166,5 +183,40 @@ demo: runtime analyze report
 
 clean:
 	rm -rf build out
+
+# The walk of docs/own-robot.md on a real robot: the Franka Panda URDF of the example-robot-data
+# package (PyPI, about 130 MB, installed on demand, not part of `test`) on a 2-DOF flexible mount.
+# models/panda/ is written once (by `fbm new-model`) and then left as it is.
+EXAMPLE_PACKAGE := example-robot-data==6.0.0
+EXAMPLE_STAMP := $(VENV)/.example-robot-data
+EXAMPLE_URDF = $(shell $(PY) -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')/cmeel.prefix/share/example-robot-data/robots/panda_description/urdf/panda.urdf
+
+$(EXAMPLE_STAMP): | $(SETUP_STAMP)
+	@echo "== example: installing $(EXAMPLE_PACKAGE) (about 130 MB)"
+	$(PY) -m pip install --quiet $(EXAMPLE_PACKAGE)
+	touch $@
+
+models/panda/model.toml: | $(EXAMPLE_STAMP) $(BRIDGE)
+	@echo "== example: fbm new-model panda from the Panda URDF, on a mount of springs along x and y"
+	$(FBM) new-model panda --urdf $(EXAMPLE_URDF) --mount x,y
+
+example: models/panda/model.toml
+	@echo "== example: generate and build (models/panda/ is discovered like any model)"
+	@$(MAKE) --no-print-directory build/panda/fbm_sil build/panda/libpanda.so
+	$(FBM) path-scan panda
+	$(FBM) simulate panda/first
+	$(FBM) analyze panda/first --out out/panda --logs out
+	$(FBM) report panda/first
+	@echo "== example done: open out/panda/report.html"
+
+# Headless Chromium for the browser test of the reports (Debian's package, installed when missing;
+# CI runs as root).
+CHROMIUM := /usr/bin/chromium
+$(CHROMIUM):
+	@echo "== browser: installing chromium from Debian (the browser test of the reports)"
+	@if [ "$$(id -u)" != 0 ]; then echo "browser: not root: run 'apt-get install -y chromium' as root"; exit 1; fi
+	apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y chromium
+
+browser: $(CHROMIUM)
 include mk/bench.mk
 include mk/flight.mk

@@ -29,7 +29,7 @@ def test_help_lists_every_command(capsys):
         main(["--help"])
     assert info.value.code == 0
     out = capsys.readouterr().out
-    for command in ("build-bridge", "generate", "path-scan", "run-scan", "simulate", "analyze", "report"):
+    for command in ("build-bridge", "generate", "new-model", "path-scan", "run-scan", "simulate", "analyze", "report"):
         assert command in out
 
 
@@ -48,6 +48,18 @@ def _one_line_error(capsys, status, argv, needle):
 
 def test_unknown_model_gives_a_clear_error(capsys):
     _one_line_error(capsys, 1, ["generate", "no_such_model"], "model file not found")
+
+
+def test_new_model_needs_a_urdf(capsys):
+    with pytest.raises(SystemExit):
+        main(["new-model", "arm"])
+    assert "--urdf" in capsys.readouterr().err
+
+
+def test_new_model_reports_a_missing_urdf(tmp_path, capsys):
+    assert main(["new-model", "arm", "--urdf", str(tmp_path / "none.urdf"), "--into", str(tmp_path)]) == 1
+    assert "URDF not found" in capsys.readouterr().err
+    assert not (tmp_path / "arm").exists()
 
 
 @pytest.mark.parametrize("command", ["simulate", "analyze"])
