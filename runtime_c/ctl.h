@@ -10,6 +10,10 @@
 
 #include "fbm_model.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* Status of every call: the codes of codegen/contract.py (FBM_STATUSES), as CTL_<name>. Values
  * below CTL_ERR_FIRST mean the outputs are the law's outputs.
  *   OK                      outputs computed
@@ -176,5 +180,9 @@ ctl_status_t ctl_terminate(void);
 
 /* A static, human-readable name of a status. */
 const char *ctl_status_name(ctl_status_t status);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* CTL_H */

@@ -5,6 +5,10 @@
 
 #include "fbm_model.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef int (*genfn_eval_t)(const casadi_real **arg, casadi_real **res, casadi_int *iw,
                             casadi_real *w, int mem);
 typedef int (*genfn_work_t)(casadi_int *sz_arg, casadi_int *sz_res, casadi_int *sz_iw,
@@ -68,5 +72,9 @@ genfn_status_t genfn_check_layout(const genfn_t *fn, int n_in, const int *in_siz
  * Returns the generated function's own return value (0 on success), -1 for a null input. */
 int genfn_call(const genfn_t *fn, genfn_work_mem_t *mem, const double *const *in, int n_in,
                double *const *out, int n_out);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* GENFN_H */

@@ -83,6 +83,10 @@
 #include "ctl.h"
 #include "plant.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* The most control steps of a run, (duration + rest) / dt (codegen/scenario.py: MAX_STEPS). */
 #define SIL_MAX_STEPS 1e8
 
@@ -107,5 +111,9 @@ int sil_params_parse(const char *text, size_t length, sil_params_t *out, char *e
  * or read, or is larger than 65536 bytes. The file is read into a static buffer: not
  * reentrant (one call at a time). */
 int sil_params_read(const char *path, sil_params_t *out, char *err, size_t err_size);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* PARAMS_H */

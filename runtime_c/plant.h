@@ -6,6 +6,10 @@
 
 #include "fbm_model.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef enum {
     PLANT_OK = 0,
     PLANT_NONFINITE = 1,         /* the state is not finite */
@@ -40,5 +44,9 @@ plant_status_t plant_fd(const double q[FBM_NV], const double v[FBM_NV], const do
 
 /* A static, human-readable reason for a status. */
 const char *plant_status_name(plant_status_t status);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* PLANT_H */

@@ -5,6 +5,10 @@
 
 #include "fbm_model.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef struct {
     double p0[3];     /* start of the path, world frame (m) */
     double R0[9];     /* orientation held along the path, column-major */
@@ -30,5 +34,9 @@ void traj_reference(const traj_t *traj, double s, double sdot, double sddot, dou
 
 /* The path parameter of the point of the path nearest to p, clamped to [0, 1]. */
 double traj_project(const traj_t *traj, const double p[3]);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* TRAJ_H */

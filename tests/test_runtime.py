@@ -218,3 +218,27 @@ def test_ctl_init_refuses_a_library_with_another_layout(tmp_path, monkeypatch):
     monkeypatch.setattr(contract, "gain_layout", lambda model: layout(model) + (("spare", 1),))
     other = generate("planar3", destination=tmp_path / "other")
     assert _init_status(tmp_path, other / "planar3.c") == status["ERR_LAYOUT"]
+
+
+@pytest.mark.parametrize("model_name", SHIPPED_MODELS)
+def test_the_runtime_headers_link_from_cpp(tmp_path, model_name):
+    # A C++ flight computer or test bench includes the runtime's headers as they are: every
+    # function they declare must keep its C name (extern "C"), or the link against the C fails.
+    import shutil
+
+    from codegen.paths import REPO_ROOT, generated_dir
+
+    cxx = shutil.which("c++") or shutil.which("g++")
+    if cxx is None:
+        pytest.skip("no C++ compiler")
+    lib = require_built(BUILD_DIR / model_name / "libfbm_ctl.a", "make runtime")
+    source = tmp_path / "use.cpp"
+    source.write_text('#include "ctl.h"\n#include "params.h"\n#include "plant.h"\n#include "traj.h"\n'
+                      "int main() { ctl_params_t p; ctl_params_default(&p); return ctl_params_check(&p, 0) == CTL_OK ? 0 : 1; }\n")
+    exe = tmp_path / "use"
+    build = subprocess.run([cxx, "-std=c++17", "-Wall", "-Werror", f"-DFBM_MODEL_HEADER=\"{model_name}_model.h\"",
+                            f"-I{generated_dir(model_name)}", f"-I{REPO_ROOT / 'runtime_c'}", str(source), str(lib),
+                            str(BUILD_DIR / model_name / f"lib{model_name}.a"), "-lm", "-o", str(exe)],
+                           capture_output=True, text=True)
+    assert build.returncode == 0, build.stderr
+    assert subprocess.run([str(exe)]).returncode == 0
