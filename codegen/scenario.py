@@ -91,10 +91,13 @@ class Scenario:
 
 
 def scenario_path(ref):
-    """The file of scenario ``<model>/<name>``."""
+    """The file of scenario ``<model>/<name>``, or ``ref`` itself when it names a ``.toml`` file
+    (``<model folder>/scenarios/<name>.toml``: a model kept outside ``models/``)."""
+    if str(ref).endswith(".toml"):
+        return Path(ref)
     model, sep, name = str(ref).partition("/")
     if not sep or not model or not name:
-        raise ScenarioError(f"a scenario is named <model>/<name>, got {ref!r}")
+        raise ScenarioError(f"a scenario is named <model>/<name> or is a path to its .toml file, got {ref!r}")
     return model_dir(model) / "scenarios" / f"{name}.toml"
 
 
@@ -117,10 +120,11 @@ def list_scenarios(model_name):
 
 
 def expand_refs(names):
-    """``<model>/<name>`` as given, ``<model>`` as every scenario of the model."""
+    """Scenario arguments: ``<model>/<name>`` or a scenario file as they are, ``<model>`` as every
+    scenario of the model."""
     refs = []
     for name in names:
-        refs += list_scenarios(name) if "/" not in name else [name]
+        refs += [name] if "/" in name or name.endswith(".toml") else list_scenarios(name)
     return refs
 
 
@@ -190,8 +194,9 @@ def load_scenario(ref):
 
     Parameters
     ----------
-    ref : str
-        ``<model>/<name>``, for ``models/<model>/scenarios/<name>.toml``.
+    ref : str or Path
+        ``<model>/<name>``, for ``models/<model>/scenarios/<name>.toml``, or the path of a
+        scenario file in the ``scenarios/`` folder of a model folder.
 
     Returns
     -------
@@ -212,7 +217,9 @@ def load_scenario(ref):
     except UnicodeDecodeError as e:
         raise ScenarioError(f"{path}: not UTF-8 text (byte {e.object[e.start]:#04x} at offset {e.start}); "
                             "a scenario file is TOML, which is UTF-8") from e
-    return validate_scenario(load_model(str(ref).partition("/")[0]), path, doc)
+    if path.parent.name != "scenarios":
+        raise ScenarioError(f"{path}: a scenario file lives in the scenarios/ folder of its model")
+    return validate_scenario(load_model(path.parent.parent), path, doc)
 
 
 def validate_scenario(model, path, doc):

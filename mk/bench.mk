@@ -1,8 +1,8 @@
 # `make bench`: the generated C against CasADi's plain code generation of the same algorithms and
 # an expert Pinocchio baseline, each pair compiled with the same compiler and the same flags, per
 # model and build; writes out/bench.json and docs/performance.md (bench/run.py).
-# Included by the main Makefile; uses its MODELS, PY, VENV, SETUP_STAMP, BRIDGE, GEN_SOURCES,
-# CC, GEN_CFLAGS, RUNTIME_HEADERS.
+# Included by the main Makefile; uses its PY, VENV, SETUP_STAMP, BRIDGE, GEN_SOURCES, CC,
+# GEN_CFLAGS, RUNTIME_HEADERS.
 #
 # Per model one harness executable per build (bench/harness.cpp), identical but for the build
 # of the three columns it links (bench/columns.hpp):
@@ -43,14 +43,16 @@ BENCH_CASADI_CFLAGS = $(shell $(PY) bench/flags.py casadi-cflags)
 BENCH_MUJOCO_CFLAGS = $(shell $(PY) bench/flags.py mujoco-cflags)
 BENCH_LIBS = $(shell $(PY) bench/flags.py libs)
 BENCH_ROUNDS ?= 51
-BENCH_EXES := $(foreach m,$(MODELS),$(foreach b,$(BENCH_BUILDS),$(BENCH_DIR)/$(m)/harness_$(b)))
+# The paper's two models: bench/run.py holds their reference loops and speed-up thresholds.
+BENCH_MODELS := planar3 jemrms_sfa
+BENCH_EXES := $(foreach m,$(BENCH_MODELS),$(foreach b,$(BENCH_BUILDS),$(BENCH_DIR)/$(m)/harness_$(b)))
 
 .PHONY: bench bench-build
 
 bench-build: $(BENCH_EXES)
 
 bench: bench-build
-	$(PY) bench/run.py --models $(MODELS) --rounds $(BENCH_ROUNDS) \
+	$(PY) bench/run.py --models $(BENCH_MODELS) --rounds $(BENCH_ROUNDS) \
 		--generic-flags "$(CC) $(GEN_CFLAGS); $(BENCH_GENERIC_CXX) $(BENCH_GENERIC_OPT)" \
 		--tuned-flags "$(notdir $(BENCH_TUNED_CC)) / $(notdir $(BENCH_TUNED_CXX)) $(BENCH_TUNED_OPT)"
 
@@ -124,8 +126,8 @@ $(BENCH_DIR)/$(1)/tuned/$(1).o: generated/$(1)/manifest.json mk/bench.mk
 $(BENCH_DIR)/$(1)/tuned/lib$(1).a: $(BENCH_DIR)/$(1)/tuned/$(1).o
 	rm -f $$@ && ar rcs $$@ $$<
 endef
-$(foreach m,$(MODELS),$(eval $(call bench_model_rules,$(m))))
-$(foreach m,$(MODELS),$(eval $(call bench_build_rules,$(m),generic,$(BENCH_GENERIC_CC),$(BENCH_GENERIC_CXX),\
+$(foreach m,$(BENCH_MODELS),$(eval $(call bench_model_rules,$(m))))
+$(foreach m,$(BENCH_MODELS),$(eval $(call bench_build_rules,$(m),generic,$(BENCH_GENERIC_CC),$(BENCH_GENERIC_CXX),\
 	$(BENCH_GENERIC_OPT),build/$(m)/lib$(m).a)))
-$(foreach m,$(MODELS),$(eval $(call bench_build_rules,$(m),tuned,$(BENCH_TUNED_CC),$(BENCH_TUNED_CXX),\
+$(foreach m,$(BENCH_MODELS),$(eval $(call bench_build_rules,$(m),tuned,$(BENCH_TUNED_CC),$(BENCH_TUNED_CXX),\
 	$(BENCH_TUNED_OPT),$(BENCH_DIR)/$(m)/tuned/lib$(m).a)))

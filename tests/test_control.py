@@ -182,10 +182,11 @@ def test_plain_derivation_computes_the_same_laws(model, symbolic, reference):
 def test_sr_without_damping_is_the_printed_vs(model, symbolic):
     # The switching-free law with no damping of its reaction (sr_eps = 0) and eq. 21's
     # Hdot_bm qdot kept (sr_h = 1) is the VS law of eqs. 19, 21 with its self-motion damping
-    # (the K_L drawn, on in both): the same qddot_r wherever A is square (B = H_bm Q_2
-    # invertible; a minimum-norm B^+ is another convention)
-    if model.control.zeta == "eq37" or model.m + model.k != model.n:
-        pytest.skip("only eq. 21 with a square A has the same null-space term")
+    # (the K_L drawn, on in both): the same qddot_r where A is square (B = H_bm Q_2 invertible)
+    # and where the arm has more null-space directions than flexible coordinates (both then take
+    # the minimum-norm B^+ w)
+    if model.control.zeta == "eq37":
+        pytest.skip("only eq. 21 has the same null-space term")
     g = gain_slices(model)
     for inputs in random_control_inputs(model, 16, seed=3):
         gains = inputs["gains"].copy()
