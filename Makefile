@@ -21,13 +21,13 @@ GEN_CFLAGS := -std=c99 -pedantic -Wall -Wextra -Werror -Wno-unused-parameter -O2
 # The hand-written runtime: the flight-style bar (docs/flight.md), no exception.
 RUNTIME_CFLAGS := -std=c99 -pedantic -Wall -Wextra -Wshadow -Wconversion -Wdouble-promotion \
 	-Wfloat-equal -Wvla -Werror -O2
-RUNTIME_LIB_SRC := ctl.c ctl_params.c genfn.c traj.c plant.c params.c
+RUNTIME_LIB_SRC := ctl.c ctl_params.c genfn.c traj.c plant.c params.c sensors.c
 RUNTIME_HEADERS := $(wildcard runtime_c/*.h)
 TEST_HEADERS := $(wildcard runtime_c/tests/*.h)
 # C unit tests run under the sanitizers (they link the generated code built normally).
 CTEST_CFLAGS := $(filter-out -O2,$(RUNTIME_CFLAGS)) -O1 -g \
 	-fsanitize=address,undefined,float-divide-by-zero -fno-sanitize-recover=all
-CTESTS := test_ctl test_params
+CTESTS := test_ctl test_params test_sensors
 
 # What generation runs: a change here reruns `fbm generate`, which leaves the files alone when
 # the C it makes is the same (their digests cover the model's inputs and the C, not these).
@@ -44,7 +44,8 @@ PAPER_SCENARIOS := planar3/slow_vs planar3/slow_vs_off planar3/fast_vs_off plana
 	planar3/slow_sr planar3/fast_sr planar3/fast_sr_retime jemrms_sfa/sim_sr
 PAPER_LOGS := $(PAPER_SCENARIOS:%=out/%.json)
 
-.PHONY: setup generate runtime ctests test test-py demo clean help path-scan sim simulate report analyze sweep
+.PHONY: setup generate runtime ctests test test-py demo clean help path-scan sim simulate report analyze sweep \
+	campaigns
 
 help:
 	@echo "make setup     venv, Python packages, the Pinocchio-CasADi bridge (once)"
@@ -58,6 +59,7 @@ help:
 	@echo "make analyze   linearised stability analysis along those runs (out/analysis/)"
 	@echo "make report    figures and out/report.html from those logs"
 	@echo "make sweep     the paper's switching and the switching-free law on 20 paths per model (docs/sweep.md)"
+	@echo "make campaigns the shipped campaigns and singularity maps on Dask, out/campaigns/report.html"
 	@echo "make demo      set-up, generation, build, the runs, analysis, figures, report (default target)"
 
 setup: $(SETUP_STAMP) $(BRIDGE)
@@ -121,6 +123,15 @@ $(foreach s,$(PAPER_SCENARIOS),$(eval $(call scenario_rule,$(s))))
 # law on each (a few minutes; not part of test).
 sweep: runtime
 	$(FBM) sweep $(MODELS) --markdown docs/sweep.md
+
+# The shipped robustness campaigns (models/<model>/campaigns/*.toml: every law on plants drawn around
+# the model, sensors on) and the singularity maps, on a local Dask cluster; docs/campaigns.md.
+# Not part of test (about half an hour on 2 cores).
+CAMPAIGN_FILES := $(sort $(wildcard models/*/campaigns/*.toml))
+campaigns: runtime
+	$(FBM) campaign $(CAMPAIGN_FILES)
+	$(FBM) singularity-map $(MODELS)
+	$(FBM) campaign-report
 
 path-scan: runtime
 	@for m in $(MODELS); do echo "== det A along the path of $$m"; $(FBM) path-scan $$m; done

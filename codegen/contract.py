@@ -90,6 +90,36 @@ def pack_gains(model, **values):
     return np.concatenate(parts)
 
 
+def plant_layout(model):
+    """The parametric plant's ``plant`` input (``<model>_fd_param``, the SIL's ``plant_*`` keys and a
+    scenario's ``[plant]`` table), every entry relative to the model file and the URDF so that the
+    nominal plant is ones and zeros (:func:`plant_nominal`): per body (one per joint, in the order
+    of ``q_all``) the mass scale, the offset of the centre of mass (m, three per body, in the body's
+    joint frame) and the scale of the rotational inertia about the centre of mass; a point payload
+    (kg) at the end-effector frame; per flexible coordinate the scales of the base stiffness and
+    damping; per actuated joint the scale of its damping ``D_m``."""
+    nv, k, n = model.nv, model.k, model.n
+    return (("mass_scale", nv), ("com_offset", 3 * nv), ("inertia_scale", nv), ("payload", 1),
+            ("stiffness_scale", k), ("damping_scale", k), ("joint_damping_scale", n))
+
+
+def plant_slices(model):
+    """``{name: slice}`` of :func:`plant_layout` in the ``plant`` vector."""
+    return _offsets(plant_layout(model))
+
+
+#: The nominal value of each part of :func:`plant_layout` (scales 1, offsets and payload 0).
+PLANT_NOMINAL = {"mass_scale": 1.0, "com_offset": 0.0, "inertia_scale": 1.0, "payload": 0.0,
+                 "stiffness_scale": 1.0, "damping_scale": 1.0, "joint_damping_scale": 1.0}
+
+
+def plant_nominal(model):
+    """The ``plant`` vector of the nominal plant (the one ``<model>_fd`` has compiled in)."""
+    import numpy as np
+
+    return np.concatenate([np.full(n, PLANT_NOMINAL[name]) for name, n in plant_layout(model)])
+
+
 def input_layout(model):
     """Names and sizes of the control laws' inputs, in order."""
     k, k_mom = model.k, model.control.momentum_rows(model.k)
@@ -107,11 +137,13 @@ def c_macros(model):
     """The layouts as C macros for ``<model>_model.h`` (``FBM_GAIN_KP``, ..., ``FBM_NGAIN``,
     ``FBM_REF_P_D``, ..., ``FBM_NREF``, ``FBM_LAW_N_IN``, ``FBM_LAW_IN_<NAME>``, ...)."""
     lines = []
-    for prefix, layout in (("GAIN", gain_layout(model)), ("REF", REF_LAYOUT)):
+    for prefix, layout in (("GAIN", gain_layout(model)), ("REF", REF_LAYOUT), ("PLANT", plant_layout(model))):
         for name, sl in _offsets(layout).items():
             lines.append(f"#define FBM_{prefix}_{name.upper()} {sl.start} /* {sl.stop - sl.start} entries */")
     lines.append(f"#define FBM_NGAIN {size(gain_layout(model))}")
     lines.append(f"#define FBM_NREF {REF_SIZE}")
+    lines.append(f"#define FBM_NPLANT {size(plant_layout(model))}")
+    lines.append("#define FBM_PLANT_NOMINAL {" + ", ".join(repr(float(x)) for x in plant_nominal(model)) + "}")
     for kind, layout in (("IN", input_layout(model)), ("OUT", output_layout(model))):
         lines.append(f"#define FBM_LAW_N_{kind} {len(layout)}")
         for i, (name, n) in enumerate(layout):

@@ -11,7 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .contract import ENTER_TRIGGERS, EXIT_TRIGGERS, MODES, SELF_MOTION_DAMPING, pack_gains
+from .contract import (ENTER_TRIGGERS, EXIT_TRIGGERS, MODES, PLANT_NOMINAL, SELF_MOTION_DAMPING, pack_gains,
+                       plant_layout)
 from .errors import ModelFileError, ParameterError
 from .model import TWIST_COMPONENTS, load_model
 from .paths import model_dir
@@ -28,9 +29,39 @@ _SCHEMA = {
                "plant_max_rate"},
     "initial": {"deflection"},
     "path": {"direction", "length", "start"},
+    "plant": {"mass_scale", "com_offset", "inertia_scale", "payload", "stiffness_scale", "damping_scale",
+              "joint_damping_scale"},
+    "sensors": {"seed", "base_quantum", "base_noise", "base_rate_quantum", "base_rate_noise", "rate_quantum",
+                "rate_noise", "base_delay", "torque_quantum", "torque_bias"},
 }
-#: Sections and keys a scenario may leave out: its path is the model's unless it says otherwise.
-_OPTIONAL = {"": {"path"}, "path": {"direction", "length", "start"}}
+#: Sections and keys a scenario may leave out: its path is the model's unless it says otherwise,
+#: its plant is the nominal one and it has no sensor models unless ``[plant]`` and ``[sensors]`` say.
+_OPTIONAL = {"": {"path", "plant", "sensors"}, "path": {"direction", "length", "start"},
+             "plant": _SCHEMA["plant"], "sensors": _SCHEMA["sensors"]}
+
+#: The runtime keys of ``[plant]`` and ``[sensors]`` (runtime_c/params.h) with the ranges and the
+#: words of runtime_c/params.c: (parameter, section, key, low, high, integer, what a value must be).
+#: A list's length is the layout's (codegen/contract.py, plant_layout) or the number of actuated
+#: joints (torque_bias); absent from a scenario, the value is the nominal plant's or off.
+_RUNTIME_KEYS = (
+    ("plant_mass_scale", "plant", "mass_scale", 0.1, 10.0, False, "in [0.1, 10]"),
+    ("plant_com_offset", "plant", "com_offset", -10.0, 10.0, False, "in [-10, 10] m"),
+    ("plant_inertia_scale", "plant", "inertia_scale", 0.1, 10.0, False, "in [0.1, 10]"),
+    ("plant_payload", "plant", "payload", 0.0, 1e5, False, "in [0, 1e5] kg"),
+    ("plant_stiffness_scale", "plant", "stiffness_scale", 0.1, 10.0, False, "in [0.1, 10]"),
+    ("plant_damping_scale", "plant", "damping_scale", 0.0, 10.0, False, "in [0, 10]"),
+    ("plant_joint_damping_scale", "plant", "joint_damping_scale", 0.0, 10.0, False, "in [0, 10]"),
+    ("sensor_seed", "sensors", "seed", 0, 999_999_999, True, "in [0, 999999999]"),
+    ("sensor_base_quantum", "sensors", "base_quantum", 0.0, 1.0, False, "in [0, 1]"),
+    ("sensor_base_noise", "sensors", "base_noise", 0.0, 1.0, False, "in [0, 1]"),
+    ("sensor_base_rate_quantum", "sensors", "base_rate_quantum", 0.0, 1.0, False, "in [0, 1]"),
+    ("sensor_base_rate_noise", "sensors", "base_rate_noise", 0.0, 1.0, False, "in [0, 1]"),
+    ("sensor_rate_quantum", "sensors", "rate_quantum", 0.0, 1.0, False, "in [0, 1]"),
+    ("sensor_rate_noise", "sensors", "rate_noise", 0.0, 1.0, False, "in [0, 1]"),
+    ("sensor_base_delay", "sensors", "base_delay", 0, 100, True, "in [0, 100] steps"),
+    ("torque_quantum", "sensors", "torque_quantum", 0.0, 1.0, False, "in [0, 1] (times the torque limit)"),
+    ("torque_bias", "sensors", "torque_bias", -1.0, 1.0, False, "in [-1, 1] (times the torque limit)"),
+)
 
 
 class ScenarioError(ModelFileError):
@@ -60,7 +91,7 @@ class Scenario:
             raise ScenarioError(f"unknown parameter {unknown[0]!r}; expected one of {sorted(self.params)}")
         params = dict(self.params)
         for key, value in changes.items():
-            params[key] = np.asarray(value, float) if isinstance(self.params[key], np.ndarray) else value
+            params[key] = np.asarray(value, float).ravel() if isinstance(self.params[key], np.ndarray) else value
         if "path_direction" in changes:
             params["path_direction"] = params["path_direction"] / np.linalg.norm(params["path_direction"])
         _check_consistency(self.model, params)
@@ -181,7 +212,8 @@ def load_scenario(ref):
     except tomllib.TOMLDecodeError as e:
         raise ScenarioError(f"{path}: malformed TOML: {e}") from e
     _check_keys(doc, "")
-    doc.setdefault("path", {})
+    for section in _OPTIONAL[""]:
+        doc.setdefault(section, {})
     for section in _SCHEMA:
         if section:
             if not isinstance(doc[section], dict):
@@ -229,6 +261,7 @@ def load_scenario(ref):
         "retime_time": _number(mo, "motion", "retime_time", 0.0, strict_low=True),
         **_path(doc["path"], model),
         "log_every": 1,  # the SIL's logging, not the scenario's: codegen.sim.simulate.run_scenario
+        **_runtime_params(doc, model),
     }
     _check_consistency(model, params)
     description = doc["description"]
@@ -254,6 +287,64 @@ def _path(table, model):
             "initial_arm": np.asarray(start, float)}
 
 
+def _runtime_length(model, param):
+    """Entries of a ``[plant]`` or ``[sensors]`` parameter: 0 for a number (the payload and the
+    sensors' own), else the list's length (one per body, flexible coordinate or joint, even when
+    there is one)."""
+    if param.startswith("plant_") and param != "plant_payload":
+        return dict(plant_layout(model))[param[len("plant_"):]]
+    return model.n if param == "torque_bias" else 0
+
+
+def _runtime_default(model, param, integer):
+    """The nominal plant's value, or off."""
+    n = _runtime_length(model, param)
+    value = PLANT_NOMINAL[param[len("plant_"):]] if param.startswith("plant_") else 0.0
+    if integer:
+        return 0
+    return np.full(n, value) if n else value
+
+
+def _runtime_params(doc, model):
+    """The runtime's ``plant_*``, ``sensor_*`` and ``torque_*`` parameters from ``[plant]`` and
+    ``[sensors]`` (``com_offset`` as one ``[x, y, z]`` per body); the ranges are checked by
+    :func:`_check_runtime_ranges`."""
+    out = {}
+    for param, section, key, _, _, integer, _ in _RUNTIME_KEYS:
+        table, n = doc[section], _runtime_length(model, param)
+        if key not in table:
+            out[param] = _runtime_default(model, param, integer)
+        elif integer:
+            out[param] = _integer(table, section, key, -2**62, 2**62)
+        elif key == "com_offset":
+            value = table[key]
+            if not isinstance(value, list) or not all(isinstance(row, list) and len(row) == 3 for row in value):
+                raise ScenarioError(f"[{section}].{key} must be a list of [x, y, z] offsets (m), one per body, "
+                                    f"got {value!r}")
+            out[param] = _list({key: [x for row in value for x in row]}, section, key, n)
+        elif n:
+            out[param] = _list(table, section, key, n)
+        else:
+            out[param] = _number(table, section, key)
+    return out
+
+
+def _check_runtime_ranges(model, p):
+    """The ranges of runtime_c/params.c for ``[plant]`` and ``[sensors]``, with its words."""
+    for param, section, key, low, high, integer, expect in _RUNTIME_KEYS:
+        n = _runtime_length(model, param)
+        values = np.atleast_1d(np.asarray(p[param], float))
+        if integer and (isinstance(p[param], bool) or not isinstance(p[param], (int, np.integer))):
+            raise ScenarioError(f"[{section}].{key} must be an integer, got {p[param]!r}")
+        if values.size != max(n, 1):
+            raise ScenarioError(f"[{section}].{key} has {values.size} entries, expected {max(n, 1)}")
+        for i, x in enumerate(values):
+            if not (math.isfinite(x) and low <= x <= high):
+                where = f" value {i + 1}" if n else ""
+                shown = p[param] if not n else float(x)
+                raise ParameterError(f"[{section}].{key}{where} must be {expect}, got {shown!r}")
+
+
 def _nonneg(values, key):
     if (values < 0).any():
         raise ParameterError(f"[gains].{key} must be >= 0, got {values.tolist()}")
@@ -261,6 +352,7 @@ def _nonneg(values, key):
 
 
 def _check_consistency(model, p):
+    _check_runtime_ranges(model, p)
     if p["t_out"] <= p["t_in"]:
         raise ParameterError(f"[neighbourhood] needs t_in < t_out, got {p['t_in']} and {p['t_out']}")
     if p["margin_out"] < p["margin_in"]:

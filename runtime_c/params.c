@@ -304,7 +304,12 @@ typedef enum {
     K_INITIAL_DEFLECTION, K_MAX_ENTRIES, K_KL, K_SELF_MOTION_DAMPING, K_MARGIN_IN,
     K_MARGIN_OUT, K_OUTSIDE_MODE, K_SR_EPS, K_SR_LAMBDA, K_SR_H, K_RETIME,
     K_RETIME_MARGIN, K_RETIME_MIN_RATE, K_RETIME_TIME, K_PATH_DIRECTION, K_PATH_LENGTH, K_INITIAL_ARM,
-    K_LOG_EVERY, K_COUNT
+    K_LOG_EVERY,
+    K_PLANT_MASS_SCALE, K_PLANT_COM_OFFSET, K_PLANT_INERTIA_SCALE, K_PLANT_PAYLOAD,
+    K_PLANT_STIFFNESS_SCALE, K_PLANT_DAMPING_SCALE, K_PLANT_JOINT_DAMPING_SCALE, K_SENSOR_SEED,
+    K_SENSOR_BASE_QUANTUM, K_SENSOR_BASE_NOISE, K_SENSOR_BASE_RATE_QUANTUM, K_SENSOR_BASE_RATE_NOISE,
+    K_SENSOR_RATE_QUANTUM, K_SENSOR_RATE_NOISE, K_SENSOR_BASE_DELAY, K_TORQUE_QUANTUM, K_TORQUE_BIAS,
+    K_COUNT
 } key_id_t;
 
 typedef enum { T_NAME, T_REAL, T_INT, T_ENUM } key_type_t;
@@ -345,6 +350,8 @@ static const enum_name_t DAMPING_NAMES[] = {FBM_DAMPING(DAMP_ITEM)};
 #undef DAMP_ITEM
 
 #define NNAMES(a) (sizeof(a) / sizeof((a)[0]))
+#define PARAMS_STR_(x) #x
+#define PARAMS_STR(x) PARAMS_STR_(x)
 #define REAL(nm, cnt, lk, l, hk, h, ex) {nm, T_REAL, cnt, lk, hk, l, h, 0, 0, NULL, 0u, ex}
 #define INT(nm, l, h, ex) {nm, T_INT, 1u, B_NONE, B_NONE, 0.0, 0.0, l, h, NULL, 0u, ex}
 #define ENUM(nm, tab) {nm, T_ENUM, 1u, B_NONE, B_NONE, 0.0, 0.0, 0, 0, tab, NNAMES(tab), NULL}
@@ -391,6 +398,24 @@ static const key_def_t KEYS[] = {
     REAL("path_length", 1u, B_EXCL, 0.0, B_INCL, 1e3, "in (0, 1e3] m"),
     REAL("initial_arm", (size_t)FBM_NA, B_INCL, -1e3, B_INCL, 1e3, "in [-1e3, 1e3] (rad or m)"),
     INT("log_every", 0, 1000000, "in [0, 1000000]"),
+    /* the plant and the sensors (plant.h, sensors.h) */
+    REAL("plant_mass_scale", (size_t)FBM_NV, B_INCL, 0.1, B_INCL, 10.0, "in [0.1, 10]"),
+    REAL("plant_com_offset", (size_t)(3 * FBM_NV), B_INCL, -10.0, B_INCL, 10.0, "in [-10, 10] m"),
+    REAL("plant_inertia_scale", (size_t)FBM_NV, B_INCL, 0.1, B_INCL, 10.0, "in [0.1, 10]"),
+    REAL("plant_payload", 1u, B_INCL, 0.0, B_INCL, 1e5, "in [0, 1e5] kg"),
+    REAL("plant_stiffness_scale", (size_t)FBM_NB, B_INCL, 0.1, B_INCL, 10.0, "in [0.1, 10]"),
+    REAL("plant_damping_scale", (size_t)FBM_NB, B_INCL, 0.0, B_INCL, 10.0, "in [0, 10]"),
+    REAL("plant_joint_damping_scale", (size_t)FBM_NA, B_INCL, 0.0, B_INCL, 10.0, "in [0, 10]"),
+    INT("sensor_seed", 0, 999999999, "in [0, 999999999]"),
+    REAL("sensor_base_quantum", 1u, B_INCL, 0.0, B_INCL, 1.0, "in [0, 1]"),
+    REAL("sensor_base_noise", 1u, B_INCL, 0.0, B_INCL, 1.0, "in [0, 1]"),
+    REAL("sensor_base_rate_quantum", 1u, B_INCL, 0.0, B_INCL, 1.0, "in [0, 1]"),
+    REAL("sensor_base_rate_noise", 1u, B_INCL, 0.0, B_INCL, 1.0, "in [0, 1]"),
+    REAL("sensor_rate_quantum", 1u, B_INCL, 0.0, B_INCL, 1.0, "in [0, 1]"),
+    REAL("sensor_rate_noise", 1u, B_INCL, 0.0, B_INCL, 1.0, "in [0, 1]"),
+    INT("sensor_base_delay", 0, SENSOR_MAX_DELAY, "in [0, " PARAMS_STR(SENSOR_MAX_DELAY) "] steps"),
+    REAL("torque_quantum", 1u, B_INCL, 0.0, B_INCL, 1.0, "in [0, 1] (times the torque limit)"),
+    REAL("torque_bias", (size_t)FBM_NA, B_INCL, -1.0, B_INCL, 1.0, "in [-1, 1] (times the torque limit)"),
 };
 
 #undef REAL
@@ -402,7 +427,8 @@ typedef char params_keys_table_matches_enum[(NNAMES(KEYS) == (size_t)K_COUNT) ? 
 
 /* The largest list (kp and kd have 6 values): the size of the value buffer. */
 #define PARAMS_MAX2(a, b) ((a) > (b) ? (a) : (b))
-#define PARAMS_LIST_MAX PARAMS_MAX2((size_t)6, PARAMS_MAX2((size_t)FBM_NA, PARAMS_MAX2((size_t)FBM_NB, (size_t)FBM_NMOM)))
+#define PARAMS_LIST_MAX PARAMS_MAX2((size_t)6, PARAMS_MAX2((size_t)FBM_NA, PARAMS_MAX2((size_t)FBM_NB, \
+    PARAMS_MAX2((size_t)FBM_NMOM, (size_t)(3 * FBM_NV)))))
 
 static double *real_target(sil_params_t *p, key_id_t id)
 {
@@ -435,6 +461,21 @@ static double *real_target(sil_params_t *p, key_id_t id)
     case K_PLANT_MAX_DEFLECTION: return &p->plant.max_deflection;
     case K_PLANT_MAX_RATE: return &p->plant.max_rate;
     case K_INITIAL_DEFLECTION: return p->initial_deflection;
+    case K_PLANT_MASS_SCALE: return p->plant_params + FBM_PLANT_MASS_SCALE;
+    case K_PLANT_COM_OFFSET: return p->plant_params + FBM_PLANT_COM_OFFSET;
+    case K_PLANT_INERTIA_SCALE: return p->plant_params + FBM_PLANT_INERTIA_SCALE;
+    case K_PLANT_PAYLOAD: return p->plant_params + FBM_PLANT_PAYLOAD;
+    case K_PLANT_STIFFNESS_SCALE: return p->plant_params + FBM_PLANT_STIFFNESS_SCALE;
+    case K_PLANT_DAMPING_SCALE: return p->plant_params + FBM_PLANT_DAMPING_SCALE;
+    case K_PLANT_JOINT_DAMPING_SCALE: return p->plant_params + FBM_PLANT_JOINT_DAMPING_SCALE;
+    case K_SENSOR_BASE_QUANTUM: return &p->sensors.base_quantum;
+    case K_SENSOR_BASE_NOISE: return &p->sensors.base_noise;
+    case K_SENSOR_BASE_RATE_QUANTUM: return &p->sensors.base_rate_quantum;
+    case K_SENSOR_BASE_RATE_NOISE: return &p->sensors.base_rate_noise;
+    case K_SENSOR_RATE_QUANTUM: return &p->sensors.rate_quantum;
+    case K_SENSOR_RATE_NOISE: return &p->sensors.rate_noise;
+    case K_TORQUE_QUANTUM: return &p->sensors.torque_quantum;
+    case K_TORQUE_BIAS: return p->sensors.torque_bias;
     default: return NULL;
     }
 }
@@ -453,6 +494,8 @@ static int *int_target(sil_params_t *p, key_id_t id)
     case K_SELF_MOTION_DAMPING: return &p->ctl.self_motion_damping;
     case K_OUTSIDE_MODE: return &p->ctl.outside_mode;
     case K_RETIME: return &p->ctl.retime;
+    case K_SENSOR_SEED: return &p->sensors.seed;
+    case K_SENSOR_BASE_DELAY: return &p->sensors.base_delay;
     default: return NULL;
     }
 }

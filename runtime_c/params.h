@@ -44,6 +44,25 @@
  *   initial_arm           FBM_NA numbers, the actuated joints at t = 0 (rad or m)
  *   log_every             integer in [0, 1000000]: the CSV gets every N-th step and the last
  *                         one (1: every step; 0: no rows, the JSON metrics only)
+ * The plant and the sensors (plant.h, sensors.h; the nominal plant and no sensor model are the
+ * values 1 for every scale and 0 for everything else):
+ *   plant_mass_scale      FBM_NV numbers in [0.1, 10], each body's mass over the URDF's
+ *   plant_com_offset      3 FBM_NV numbers in [-10, 10] m, each body's centre of mass moved (x y z)
+ *   plant_inertia_scale   FBM_NV numbers in [0.1, 10], each body's inertia about its centre of mass
+ *   plant_payload         in [0, 1e5] kg, a point mass at the end-effector frame
+ *   plant_stiffness_scale FBM_NB numbers in [0.1, 10], of the base stiffness
+ *   plant_damping_scale   FBM_NB numbers in [0, 10], of the base damping
+ *   plant_joint_damping_scale FBM_NA numbers in [0, 10], of the joint damping D_m
+ *   sensor_seed           integer in [0, 999999999], the seed of the measurement noise
+ *   sensor_base_quantum   in [0, 1], resolution of q_b (m or rad; 0: none)
+ *   sensor_base_noise     in [0, 1], standard deviation of the noise on q_b
+ *   sensor_base_rate_quantum in [0, 1], resolution of v_b
+ *   sensor_base_rate_noise in [0, 1], standard deviation of the noise on v_b
+ *   sensor_rate_quantum   in [0, 1], resolution of the joint rates
+ *   sensor_rate_noise     in [0, 1], standard deviation of the noise on the joint rates
+ *   sensor_base_delay     integer in [0, SENSOR_MAX_DELAY], steps the base measurement lags
+ *   torque_quantum        in [0, 1], resolution of the applied torque, times each limit
+ *   torque_bias           FBM_NA numbers in [-1, 1], offset of the applied torque, times each limit
  *
  * Details of the syntax (as implemented by params.c):
  *   - Keys are case-sensitive and may appear in any order. Spaces and tabs around the key, the
@@ -76,6 +95,7 @@
 
 #include "ctl.h"
 #include "plant.h"
+#include "sensors.h"
 
 typedef struct {
     ctl_params_t ctl;
@@ -84,6 +104,8 @@ typedef struct {
     double initial_deflection[FBM_NB];
     double initial_arm[FBM_NA];              /* the actuated joints at t = 0 */
     int log_every;                           /* CSV rows: every N-th step and the last; 0: none */
+    double plant_params[FBM_NPLANT];         /* the plant's parameters (plant_set_params) */
+    sensor_params_t sensors;                 /* the sensor and actuator models (sensors.h) */
 } sil_params_t;
 
 /* Parse and validate a parameter file held in memory (`text`, `length` bytes, need not be

@@ -6,18 +6,36 @@
 #include "plant.h"
 
 static const genfn_t FD = GENFN(fd);
+static const genfn_t FD_PARAM = GENFN(fd_param);
 static const double Q_REST[FBM_NV] = FBM_Q_REST;
+static const double PLANT_NOMINAL[FBM_NPLANT] = FBM_PLANT_NOMINAL;
 static genfn_work_mem_t g_plant_work;
+static double g_plant_params[FBM_NPLANT] = FBM_PLANT_NOMINAL;
+static int g_plant_param = 0;            /* 1: fd_param with g_plant_params */
 
 plant_status_t plant_init(void)
 {
-    return genfn_check(&FD) == GENFN_OK ? PLANT_OK : PLANT_ERR_WORK;
+    return genfn_check(&FD) == GENFN_OK && genfn_check(&FD_PARAM) == GENFN_OK ? PLANT_OK : PLANT_ERR_WORK;
+}
+
+plant_status_t plant_set_params(const double plant[FBM_NPLANT])
+{
+    int i;
+    g_plant_param = 0;
+    for (i = 0; i < FBM_NPLANT; ++i) {
+        const double x = plant != NULL ? plant[i] : PLANT_NOMINAL[i];
+        g_plant_params[i] = x;
+        if (x < PLANT_NOMINAL[i] || x > PLANT_NOMINAL[i]) {
+            g_plant_param = 1;
+        }
+    }
+    return PLANT_OK;
 }
 
 plant_status_t plant_fd(const double q[FBM_NV], const double v[FBM_NV], const double tau[FBM_NA],
                         double vdot[FBM_NV])
 {
-    const double *in[3];
+    const double *in[4];
     double *out[1];
     if (q == NULL || v == NULL || tau == NULL || vdot == NULL) {
         return PLANT_ERR_NULL;
@@ -25,7 +43,11 @@ plant_status_t plant_fd(const double q[FBM_NV], const double v[FBM_NV], const do
     in[0] = q;
     in[1] = v;
     in[2] = tau;
+    in[3] = g_plant_params;
     out[0] = vdot;
+    if (g_plant_param) {
+        return genfn_call(&FD_PARAM, &g_plant_work, in, 4, out, 1) == 0 ? PLANT_OK : PLANT_ERR_WORK;
+    }
     return genfn_call(&FD, &g_plant_work, in, 3, out, 1) == 0 ? PLANT_OK : PLANT_ERR_WORK;
 }
 

@@ -1,6 +1,9 @@
 /* The simulated plant: the full nonlinear model of eq. 1 (the generated forward dynamics with
  * the base springs and dampers and D_m), integrated by RK4 at a fixed step with the torque held
- * over the step, and breakdown detection. */
+ * over the step, and breakdown detection. The plant can differ from the model the controller was
+ * generated from: plant_set_params gives it other masses, centres of mass, inertias, a payload,
+ * stiffness and damping (the generated fd_param); at the nominal parameters it runs the generated
+ * fd, exactly as before. */
 #ifndef PLANT_H
 #define PLANT_H
 
@@ -20,8 +23,15 @@ typedef struct {
     double max_rate;             /* breakdown bound on |v_all| (m/s or rad/s) */
 } plant_limits_t;
 
-/* Check the generated forward dynamics' work sizes. */
+/* Check the generated forward dynamics' work sizes (fd and fd_param). */
 plant_status_t plant_init(void);
+
+/* The plant's parameters, FBM_NPLANT entries in the layout of codegen/contract.py plant_layout
+ * (FBM_PLANT_* offsets: mass and inertia scales, centre-of-mass offsets, payload, stiffness,
+ * damping and joint damping scales). Values equal to FBM_PLANT_NOMINAL select the generated fd
+ * (the model the controller has compiled in), anything else fd_param with these values. NULL
+ * restores the nominal plant. Not validated here: the parameter file's ranges (params.c) are. */
+plant_status_t plant_set_params(const double plant[FBM_NPLANT]);
 
 /* One RK4 step of length dt with tau held.
  * \param[in,out] q     q_all (dim FBM_NV)

@@ -1,4 +1,5 @@
-/* Software-in-the-loop run: the controller of ctl.c against the plant of plant.c.
+/* Software-in-the-loop run: the controller of ctl.c against the plant of plant.c, through the
+ * sensor and actuator models of sensors.c (off unless the parameter file sets them).
  *
  * usage: fbm_sil PARAMS OUT_PREFIX
  *
@@ -18,6 +19,7 @@
 #include "genfn.h"
 #include "params.h"
 #include "plant.h"
+#include "sensors.h"
 
 enum { EXIT_DONE = 0, EXIT_USAGE = 2, EXIT_IO = 3, EXIT_SETUP = 4 };
 enum { PATH_MAX_LEN = 4096 };
@@ -184,6 +186,7 @@ static void write_json(FILE *f, const metrics_t *m, const sil_params_t *p, doubl
 static int run(const sil_params_t *p, FILE *csv, metrics_t *m)
 {
     double q[FBM_NV], v[FBM_NV], vdot[FBM_NV], tau[FBM_NA], vdot_b_meas[FBM_NB], tip[3];
+    double q_meas[FBM_NV], v_meas[FBM_NV], tau_applied[FBM_NA];
     ctl_telemetry_t tel;
     const double total = p->ctl.duration + p->rest;
     const unsigned long n_steps = (unsigned long)floor(total / p->ctl.dt + 0.5);
@@ -195,9 +198,11 @@ static int run(const sil_params_t *p, FILE *csv, metrics_t *m)
         v[i] = 0.0;
         vdot[i] = 0.0;
     }
-    if (ctl_init(&p->ctl, q) != CTL_OK || plant_init() != PLANT_OK) {
+    if (ctl_init(&p->ctl, q) != CTL_OK || plant_init() != PLANT_OK ||
+        plant_set_params(p->plant_params) != PLANT_OK) {
         return EXIT_SETUP;
     }
+    sensors_init(&p->sensors);
     write_header(csv);
     m->reason = "motion completed";
     for (step = 0ul; step <= n_steps; ++step) {
@@ -205,7 +210,8 @@ static int run(const sil_params_t *p, FILE *csv, metrics_t *m)
         ctl_status_t cs;
         plant_status_t ps;
         for (i = 0; i < FBM_NB; ++i) vdot_b_meas[i] = vdot[i];
-        cs = ctl_step(t, q, v, vdot_b_meas, tau, &tel);
+        sensors_measure(q, v, q_meas, v_meas);
+        cs = ctl_step(t, q_meas, v_meas, vdot_b_meas, tau, &tel);
         if (tip_position(q, tip) != 0) {
             return EXIT_SETUP;
         }
@@ -227,7 +233,8 @@ static int run(const sil_params_t *p, FILE *csv, metrics_t *m)
         if (step == n_steps) {
             break;
         }
-        ps = plant_rk4(q, v, tau, p->ctl.dt, &p->plant, vdot);
+        sensors_actuate(tau, tau_applied);
+        ps = plant_rk4(q, v, tau_applied, p->ctl.dt, &p->plant, vdot);
         if (ps != PLANT_OK) {
             if (!logged && p->log_every > 0) {
                 write_row(csv, t, (int)cs, q_row, v_row, tau, tip, &tel); /* a log ends at its last step */

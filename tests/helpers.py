@@ -11,7 +11,7 @@ import pinocchio as pin
 import pytest
 
 import fixture_models
-from codegen.contract import input_layout, pack_gains
+from codegen.contract import input_layout, pack_gains, plant_nominal, plant_slices
 
 SHIPPED_MODELS = ["planar3", "jemrms_sfa"]
 #: Every model the generic tests run on: the shipped ones and a fixture kept outside models/.
@@ -80,6 +80,28 @@ def random_control_inputs(model, count=N_STATES, seed=1):
         vdot_b_meas = rng.normal(0, 0.1, model.k)
         out.append({"q_all": q, "v_all": v, "ref": ref, "mom_hold": mom_hold, "gains": gains,
                     "vdot_b_meas": vdot_b_meas})
+    plants = random_plants(model, count, seed + 1000)
+    for inputs, plant in zip(out, plants):
+        inputs["plant"] = plant
+    return out
+
+
+def random_plants(model, count, seed=0):
+    """``count`` random ``plant`` inputs of ``fd_param`` (codegen.contract.plant_layout): scales
+    within 20 % of 1, centres of mass moved by up to 2 cm, a payload up to 2 % of the total mass."""
+    rng = np.random.default_rng(seed)
+    total = sum(i.mass for i in model.pin_model.inertias)
+    out = []
+    for _ in range(count):
+        p = plant_nominal(model)
+        for name, sl in plant_slices(model).items():
+            if name == "com_offset":
+                p[sl] = rng.uniform(-0.02, 0.02, sl.stop - sl.start)
+            elif name == "payload":
+                p[sl] = rng.uniform(0.0, 0.02 * total)
+            else:
+                p[sl] = rng.uniform(0.8, 1.2, sl.stop - sl.start)
+        out.append(p)
     return out
 
 
@@ -108,6 +130,25 @@ class NumericReference:
 
     def fd(self, q, v, tau):
         return pin.aba(self.pm, self.data, q, v, self.generalised_force(q, v, tau))
+
+    def fd_param(self, q, v, tau, plant):
+        """The forward dynamics of the plant ``plant`` (codegen.contract.plant_layout), from a copy
+        of the numeric model whose inertias are rebuilt with Pinocchio's own Inertia."""
+        m, s = self.model, {name: plant[sl] for name, sl in plant_slices(self.model).items()}
+        pm = self.pm.copy()
+        for j in range(1, pm.njoints):
+            I = pm.inertias[j]
+            b = j - 1
+            pm.inertias[j] = pin.Inertia(I.mass * s["mass_scale"][b], I.lever + s["com_offset"][3 * b:3 * b + 3],
+                                         I.inertia * s["inertia_scale"][b])
+        frame = pm.frames[pm.getFrameId(m.ee_frame)]
+        pm.inertias[frame.parentJoint] += pin.Inertia(float(s["payload"][0]), frame.placement.translation,
+                                                      np.zeros((3, 3)))
+        k = m.k
+        spring = (-m.base_stiffness * s["stiffness_scale"] * (q[:k] - m.q_rest[:k])
+                  - m.base_damping * s["damping_scale"] * v[:k])
+        force = np.concatenate([spring, tau - m.arm_damping * s["joint_damping_scale"] * v[k:]])
+        return pin.aba(pm, pm.createData(), q, v, force)
 
     def Je(self, q):
         pin.framesForwardKinematics(self.pm, self.data, q)

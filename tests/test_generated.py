@@ -16,7 +16,7 @@ from helpers import assert_rel, random_control_inputs
 REQUIRED_KEYS = {"library", "urdf", "model_file", "flexible_joints", "actuated_joints",
                  "end_effector_frame", "je_frame", "input_hash", "casadi", "pinocchio", "functions"}
 REQUIRED_FUNCTIONS = {"mass", "bias", "Hbm", "Je", "detA", "fd", "A", "Jedot_qdot", "Hbmdot_qdot",
-                      "Jcom", "Lbm", "Hb", "Hm", "tip", "ctrl_vs", "ctrl_vs_off", "ctrl_mc"}
+                      "Jcom", "Lbm", "Hb", "Hm", "tip", "ctrl_vs", "ctrl_vs_off", "ctrl_mc", "fd_param"}
 
 
 def test_compiled_c_matches_casadi(model, symbolic, compiled):

@@ -17,7 +17,7 @@ from codegen.scenario import list_scenarios, load_scenario
 from helpers import SHIPPED_MODELS, require_built
 
 SCENARIOS = [ref for model in SHIPPED_MODELS for ref in list_scenarios(model)]
-C_TESTS = ["test_ctl", "test_params"]
+C_TESTS = ["test_ctl", "test_params", "test_sensors"]
 
 
 @pytest.mark.parametrize("model_name", SHIPPED_MODELS)

@@ -131,7 +131,8 @@ def pinocchio_functions(model, bridge=BRIDGE_EXE):
     -------
     dict of str to casadi.Function
         ``crba``, ``rnea``, ``aba``, ``com``, ``centroidal``, ``frame_<name>`` for the
-        end-effector and the ``J_e`` frames, and ``subtree`` (the manipulator's subtree).
+        end-effector and the ``J_e`` frames, ``subtree`` (the manipulator's subtree), and
+        ``aba_param`` and ``dynamic_parameters`` (ABA on symbolic inertias, and the URDF's).
     """
     bridge = Path(bridge)
     if not bridge.is_file():
@@ -141,7 +142,7 @@ def pinocchio_functions(model, bridge=BRIDGE_EXE):
         cmd = [str(bridge), str(model.urdf), out, "--gravity", *(repr(float(g)) for g in model.gravity)]
         for frame in frames:
             cmd += ["--frame", frame]
-        cmd += ["--subtree", model.subtree_joint]
+        cmd += ["--subtree", model.subtree_joint, "--parametric"]
         result = subprocess.run(cmd, capture_output=True, text=True)
         if result.returncode != 0:
             raise BridgeError(f"the bridge failed on {model.urdf.name}: {result.stderr.strip()}")

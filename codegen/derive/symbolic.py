@@ -31,6 +31,12 @@ Conventions (they are also written into every manifest):
   its time derivative is the load force ``F_bm = H_bm qddot + Hdot_bm qdot`` (eq. 3).
 * ``fd`` is the forward dynamics of eq. 1: Pinocchio's ABA with the generalised force
   ``[-K_b (q_b - q_b_rest) - D_b v_b; tau - D_m qdot]``.
+* ``fd_param`` is the same with the plant's parameters as an input ``plant``
+  (:func:`codegen.contract.plant_layout`: per body a mass scale, a centre-of-mass offset and a
+  scale of the rotational inertia about the centre of mass, a point payload at the end-effector
+  frame, scales of ``K_b``, ``D_b`` and ``D_m``): Pinocchio's ABA on symbolic inertias (the
+  bridge's ``aba_param``, from each body's dynamic parameters). At the nominal ``plant``
+  (:func:`codegen.contract.plant_nominal`) it equals ``fd`` to rounding.
 """
 
 from __future__ import annotations
@@ -40,6 +46,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ..contract import plant_layout, plant_slices
 from .equivalence import sx_function
 from .linalg import (MinNormSolver, blockdiag_rotation, frobenius_margin, gram_det, gram_det_of_rows,
                      signed_det)
@@ -72,6 +79,57 @@ def _mc_authority(model, J_e, H_mom):
     J_keep = J_e[model.mc_task_rows, :]
     gram = gram_det_of_rows(ca.vertcat(J_keep, H_mom)) / gram_det_of_rows(J_keep)
     return gram ** (1.0 / (2 * H_mom.size1()))
+
+
+def _inertia_entries(I):
+    """The six entries of a symmetric 3 x 3 in the order of Pinocchio's dynamic parameters
+    (``xx, xy, yy, xz, yz, zz``)."""
+    return [I[0, 0], I[0, 1], I[1, 1], I[0, 2], I[1, 2], I[2, 2]]
+
+
+def _point_inertia(m, c):
+    """``m (|c|^2 1 - c c^T)``: the rotational inertia about the origin of a mass ``m`` at ``c``
+    (3 x 3, numbers or SX)."""
+    c = ca.SX(c) if not isinstance(c, ca.SX) else c
+    return m * (ca.dot(c, c) * ca.SX.eye(3) - ca.mtimes(c, c.T))
+
+
+def _body_parameters(pi0, mass_scale, offset, inertia_scale):
+    """One body's dynamic parameters from its URDF ones (``pi0``, 10 numbers) and its mass scale,
+    centre-of-mass offset (3, m) and inertia scale: ``I_c`` (about the centre of mass) scales,
+    the centre of mass moves, and the inertia about the joint's origin follows."""
+    m0, c0 = pi0[0], np.asarray(pi0[1:4]) / pi0[0]
+    d = pi0[4:]
+    I_origin = np.array([[d[0], d[1], d[3]], [d[1], d[2], d[4]], [d[3], d[4], d[5]]])
+    I_com = I_origin - m0 * (float(c0 @ c0) * np.eye(3) - np.outer(c0, c0))
+    m, c = m0 * mass_scale, ca.SX(c0) + offset
+    return m, m * c, inertia_scale * ca.SX(I_com) + _point_inertia(m, c)
+
+
+def payload_placement(model):
+    """The joint (index into the bodies, from 0) that carries the end-effector frame and the
+    frame's position in that joint's frame: where ``fd_param`` puts the payload."""
+    frame = model.pin_model.frames[model.pin_model.getFrameId(model.ee_frame)]
+    return frame.parentJoint - 1, np.array(frame.placement.translation, float)
+
+
+def dynamic_parameters(model, pin_functions, plant):
+    """The bodies' dynamic parameters (10 nv, Pinocchio's order) as functions of ``plant``
+    (:func:`codegen.contract.plant_layout`)."""
+    pi0 = np.array(pin_functions["dynamic_parameters"]()["pi"], float).ravel()
+    if (pi0[::10] <= 0).any():
+        raise ValueError(f"{model.name}: fd_param needs every body to have a positive mass")
+    parts = {name: plant[sl] for name, sl in plant_slices(model).items()}
+    carrier, p_tip = payload_placement(model)
+    out = []
+    for j in range(model.nv):
+        m, mc, I = _body_parameters(pi0[10 * j:10 * j + 10], parts["mass_scale"][j],
+                                    parts["com_offset"][3 * j:3 * j + 3], parts["inertia_scale"][j])
+        if j == carrier:
+            m_p = parts["payload"][0]
+            m, mc, I = m + m_p, mc + m_p * ca.DM(p_tip), I + _point_inertia(m_p, p_tip)
+        out += [m, *ca.vertsplit(mc), *_inertia_entries(I)]
+    return ca.vertcat(*out)
 
 
 def derive(model, pin_functions):
@@ -117,6 +175,12 @@ def derive(model, pin_functions):
     q_b, v_b = q[:k], v[:k]
     spring = -np.diag(model.base_stiffness) @ (q_b - model.q_rest[:k]) - np.diag(model.base_damping) @ v_b
     generalised_force = ca.vertcat(spring, tau - np.diag(model.arm_damping) @ qdot)
+    plant = ca.SX.sym("plant", sum(n for _, n in plant_layout(model)))
+    scale = {name: plant[sl] for name, sl in plant_slices(model).items()}
+    spring_param = (-(ca.DM(model.base_stiffness) * scale["stiffness_scale"]) * (q_b - model.q_rest[:k])
+                    - (ca.DM(model.base_damping) * scale["damping_scale"]) * v_b)
+    force_param = ca.vertcat(spring_param, tau - (ca.DM(model.arm_damping) * scale["joint_damping_scale"]) * qdot)
+    pi = dynamic_parameters(model, pin_functions, plant)
 
     terms = [
         Term("mass", (("q_all", q),), (("M", M),), "full joint-space inertia (crba)"),
@@ -143,6 +207,9 @@ def derive(model, pin_functions):
         Term("fd", (("q_all", q), ("v_all", v), ("tau", tau)),
              (("vdot_all", pin_functions["aba"](q, v, generalised_force)),),
              "forward dynamics with base springs, dampers and D_m"),
+        Term("fd_param", (("q_all", q), ("v_all", v), ("tau", tau), ("plant", plant)),
+             (("vdot_all", pin_functions["aba_param"](q, v, force_param, pi)),),
+             "forward dynamics of a plant whose parameters are an input (contract.plant_layout)"),
         Term("tip", (("q_all", q),), (("p_tip", tip_p), ("R_tip", tip_R)),
              "end-effector position and rotation, world frame"),
         Term("base", (("q_all", q),), (("p_base", base_p), ("R_base", base_R)),

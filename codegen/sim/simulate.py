@@ -45,14 +45,33 @@ def run_scenario(ref, out_dir=OUT_DIR, progress=True):
         The executable is not built, or it refused the parameters or failed.
     """
     scenario = load_scenario(ref) if isinstance(ref, str) else ref
-    exe = sil_executable(scenario.model.name)
-    if not exe.is_file():
-        raise BridgeError(f"{exe} is not built; run `make runtime`")
     folder = Path(out_dir) / scenario.model.name
     folder.mkdir(parents=True, exist_ok=True)
     params_file = folder / f"{scenario.name}.params"
     params_file.write_text(render_params(scenario))
     prefix = folder / scenario.name
+    metrics = run_sil(scenario.model.name, params_file, prefix, progress=progress, label=scenario.ref)
+    metrics.update(log=str(prefix.with_suffix(".csv")), metrics_file=str(prefix.with_suffix(".json")),
+                   params_file=str(params_file))
+    return metrics
+
+
+def run_sil(model_name, params_file, prefix, progress=False, label=None):
+    """Run the SIL executable of a model on a parameter file; logs at ``prefix.csv`` and ``.json``.
+
+    Returns
+    -------
+    dict
+        The run's metrics (the JSON file).
+
+    Raises
+    ------
+    BridgeError
+        The executable is not built, or it refused the parameters or failed.
+    """
+    exe = sil_executable(model_name)
+    if not exe.is_file():
+        raise BridgeError(f"{exe} is not built; run `make runtime`")
     proc = subprocess.Popen([str(exe), str(params_file), str(prefix)], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     for line in proc.stdout:
@@ -64,11 +83,8 @@ def run_scenario(ref, out_dir=OUT_DIR, progress=True):
     if progress:
         sys.stderr.write("\n")
     if proc.returncode != 0:
-        raise BridgeError(f"{exe.name} failed on {scenario.ref} (exit {proc.returncode}): {stderr.strip()}")
-    metrics = json.loads(prefix.with_suffix(".json").read_text())
-    metrics.update(log=str(prefix.with_suffix(".csv")), metrics_file=str(prefix.with_suffix(".json")),
-                   params_file=str(params_file))
-    return metrics
+        raise BridgeError(f"{exe.name} failed on {label or params_file} (exit {proc.returncode}): {stderr.strip()}")
+    return json.loads(Path(f"{prefix}.json").read_text())
 
 
 def summary_table(ref, metrics):

@@ -272,6 +272,24 @@ int jemrms_sfa_fd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int 
 #define jemrms_sfa_fd_SZ_RES 1
 #define jemrms_sfa_fd_SZ_IW 0
 #define jemrms_sfa_fd_SZ_W 0
+int jemrms_sfa_fd_param(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int jemrms_sfa_fd_param_checkout(void);
+void jemrms_sfa_fd_param_release(int mem);
+void jemrms_sfa_fd_param_incref(void);
+void jemrms_sfa_fd_param_decref(void);
+casadi_int jemrms_sfa_fd_param_n_in(void);
+casadi_int jemrms_sfa_fd_param_n_out(void);
+casadi_real jemrms_sfa_fd_param_default_in(casadi_int i);
+const char* jemrms_sfa_fd_param_name_in(casadi_int i);
+const char* jemrms_sfa_fd_param_name_out(casadi_int i);
+const casadi_int* jemrms_sfa_fd_param_sparsity_in(casadi_int i);
+const casadi_int* jemrms_sfa_fd_param_sparsity_out(casadi_int i);
+int jemrms_sfa_fd_param_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int jemrms_sfa_fd_param_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define jemrms_sfa_fd_param_SZ_ARG 4
+#define jemrms_sfa_fd_param_SZ_RES 1
+#define jemrms_sfa_fd_param_SZ_IW 0
+#define jemrms_sfa_fd_param_SZ_W 0
 int jemrms_sfa_tip(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int jemrms_sfa_tip_checkout(void);
 void jemrms_sfa_tip_release(int mem);

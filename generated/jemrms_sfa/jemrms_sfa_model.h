@@ -6,7 +6,7 @@
 #include "jemrms_sfa.h" /* CasADi's prototypes of the functions below */
 
 #define FBM_INPUT_HASH "sha256:cd14de6071e35e9fcc6bdbbb35bd8e292c5d32cb890197d1ff0135ec1a3794ba" /* the model file, the URDF, the tool versions */
-#define FBM_CODE_DIGEST "sha256:08a43896f6d185e03ef2ea7924c474471c8e40b409c9936733db38ca1b6e5d2c" /* jemrms_sfa.c and jemrms_sfa.h */
+#define FBM_CODE_DIGEST "sha256:f300427397eded4bff1d2ed661eecc1519f583ae1c89a2800df882d54bd04927" /* jemrms_sfa.c and jemrms_sfa.h */
 
 #define JEMRMS_SFA_NQ 12 /* generalised coordinates q_all = [q_b; q_m] */
 #define JEMRMS_SFA_NV 12 /* generalised velocities v_all */
@@ -70,6 +70,10 @@
 #define JEMRMS_SFA_FD_SZ_RES 1
 #define JEMRMS_SFA_FD_SZ_IW 0
 #define JEMRMS_SFA_FD_SZ_W 0
+#define JEMRMS_SFA_FD_PARAM_SZ_ARG 4
+#define JEMRMS_SFA_FD_PARAM_SZ_RES 1
+#define JEMRMS_SFA_FD_PARAM_SZ_IW 0
+#define JEMRMS_SFA_FD_PARAM_SZ_W 0
 #define JEMRMS_SFA_TIP_SZ_ARG 1
 #define JEMRMS_SFA_TIP_SZ_RES 2
 #define JEMRMS_SFA_TIP_SZ_IW 0
@@ -129,8 +133,17 @@
 #define FBM_REF_R_D 3 /* 9 entries */
 #define FBM_REF_V_D 12 /* 6 entries */
 #define FBM_REF_VDOT_D 18 /* 6 entries */
+#define FBM_PLANT_MASS_SCALE 0 /* 12 entries */
+#define FBM_PLANT_COM_OFFSET 12 /* 36 entries */
+#define FBM_PLANT_INERTIA_SCALE 48 /* 12 entries */
+#define FBM_PLANT_PAYLOAD 60 /* 1 entries */
+#define FBM_PLANT_STIFFNESS_SCALE 61 /* 3 entries */
+#define FBM_PLANT_DAMPING_SCALE 64 /* 3 entries */
+#define FBM_PLANT_JOINT_DAMPING_SCALE 67 /* 9 entries */
 #define FBM_NGAIN 21
 #define FBM_NREF 24
+#define FBM_NPLANT 76
+#define FBM_PLANT_NOMINAL {1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0}
 #define FBM_LAW_N_IN 6
 #define FBM_LAW_IN_Q_ALL 0 /* size 12 */
 #define FBM_LAW_IN_V_ALL 1 /* size 12 */

@@ -45,6 +45,7 @@ extern "C" {
 #define casadi_f18 CASADI_PREFIX(f18)
 #define casadi_f19 CASADI_PREFIX(f19)
 #define casadi_f2 CASADI_PREFIX(f2)
+#define casadi_f20 CASADI_PREFIX(f20)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
 #define casadi_f5 CASADI_PREFIX(f5)
@@ -57,6 +58,7 @@ extern "C" {
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s10 CASADI_PREFIX(s10)
+#define casadi_s11 CASADI_PREFIX(s11)
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_s4 CASADI_PREFIX(s4)
@@ -120,8 +122,9 @@ static const casadi_int casadi_s5[3] = {2, 3, 1};
 static const casadi_int casadi_s6[3] = {2, 1, 1};
 static const casadi_int casadi_s7[3] = {3, 4, 1};
 static const casadi_int casadi_s8[3] = {3, 1, 1};
-static const casadi_int casadi_s9[3] = {24, 1, 1};
-static const casadi_int casadi_s10[3] = {18, 1, 1};
+static const casadi_int casadi_s9[3] = {26, 1, 1};
+static const casadi_int casadi_s10[3] = {24, 1, 1};
+static const casadi_int casadi_s11[3] = {18, 1, 1};
 
 /* planar3_mass:(q_all[4])->(M[4x4]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
@@ -2805,8 +2808,453 @@ CASADI_SYMBOL_EXPORT int planar3_fd_work_bytes(casadi_int *sz_arg, casadi_int* s
   return 0;
 }
 
-/* planar3_tip:(q_all[4])->(p_tip[3],R_tip[3x3]) */
+/* planar3_fd_param:(q_all[4],v_all[4],tau[3],plant[26])->(vdot_all[4]) */
 static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41;
+  a00=300.;
+  a01=arg[3][21];
+  a00=(a00*a01);
+  a01=arg[0][0];
+  a00=(a00*a01);
+  a01=arg[3][22];
+  a02=arg[1][0];
+  a01=(a01*a02);
+  a00=(a00+a01);
+  a01=arg[0][1];
+  a03=cos(a01);
+  a04=arg[0][2];
+  a05=cos(a04);
+  a06=arg[0][3];
+  a07=cos(a06);
+  a08=2.9999999999999999e-01;
+  a09=arg[3][3];
+  a08=(a08*a09);
+  a09=arg[3][20];
+  a10=(a08+a09);
+  a11=arg[3][14];
+  a12=(a08*a11);
+  a13=2.5780000000000009e-04;
+  a14=arg[3][19];
+  a13=(a13*a14);
+  a14=5.0771999999999998e-02;
+  a15=arg[3][13];
+  a15=(a14+a15);
+  a16=casadi_sq(a15);
+  a11=casadi_sq(a11);
+  a16=(a16+a11);
+  a16=(a08*a16);
+  a13=(a13+a16);
+  a16=1.0310980849000000e-02;
+  a11=(a16*a09);
+  a13=(a13+a11);
+  a11=(a12/a13);
+  a17=(a12*a11);
+  a17=(a10-a17);
+  a18=arg[1][3];
+  a19=1.4999999999999999e-01;
+  a20=arg[1][1];
+  a21=(a19*a20);
+  a01=sin(a01);
+  a22=(a02*a01);
+  a21=(a21-a22);
+  a23=(a05*a21);
+  a04=sin(a04);
+  a02=(a02*a03);
+  a24=(a04*a02);
+  a23=(a23-a24);
+  a24=1.0154299999999999e-01;
+  a25=arg[1][2];
+  a26=(a20+a25);
+  a27=(a24*a26);
+  a27=(a23+a27);
+  a28=(a07*a27);
+  a06=sin(a06);
+  a29=(a05*a02);
+  a21=(a21*a04);
+  a29=(a29+a21);
+  a21=(a06*a29);
+  a28=(a28-a21);
+  a21=(a18*a28);
+  a30=(a17*a21);
+  a08=(a08*a15);
+  a09=(a24*a09);
+  a08=(a08+a09);
+  a09=(a11*a08);
+  a15=(a07*a29);
+  a27=(a27*a06);
+  a15=(a15+a27);
+  a27=(a18*a15);
+  a31=(a09*a27);
+  a30=(a30-a31);
+  a31=(a18+a26);
+  a32=(a08/a10);
+  a32=(a31*a32);
+  a32=(a28+a32);
+  a32=(a10*a32);
+  a33=(a31*a32);
+  a30=(a30-a33);
+  a33=arg[2][2];
+  a34=5.0000000000000003e-02;
+  a35=arg[3][25];
+  a35=(a34*a35);
+  a18=(a18*a35);
+  a33=(a33-a18);
+  a32=(a15*a32);
+  a12=(a12/a10);
+  a12=(a31*a12);
+  a15=(a15-a12);
+  a15=(a10*a15);
+  a28=(a28*a15);
+  a32=(a32-a28);
+  a32=(a33-a32);
+  a28=(a11*a32);
+  a30=(a30-a28);
+  a28=(a07*a30);
+  a31=(a31*a15);
+  a15=(a21*a09);
+  a12=(a08/a13);
+  a08=(a08*a12);
+  a10=(a10-a08);
+  a08=(a27*a10);
+  a15=(a15-a08);
+  a31=(a31+a15);
+  a15=(a32*a12);
+  a31=(a31+a15);
+  a15=(a06*a31);
+  a28=(a28-a15);
+  a15=5.9999999999999998e-01;
+  a08=arg[3][2];
+  a15=(a15*a08);
+  a08=arg[3][10];
+  a14=(a14+a08);
+  a08=(a26*a14);
+  a08=(a23+a08);
+  a08=(a15*a08);
+  a18=(a26*a08);
+  a28=(a28-a18);
+  a18=(a07*a17);
+  a35=(a06*a09);
+  a18=(a18-a35);
+  a18=(a07*a18);
+  a09=(a07*a09);
+  a36=(a06*a10);
+  a36=(a09-a36);
+  a36=(a06*a36);
+  a18=(a18-a36);
+  a18=(a15+a18);
+  a17=(a17*a06);
+  a09=(a09+a17);
+  a17=(a07*a09);
+  a10=(a07*a10);
+  a35=(a35+a10);
+  a10=(a06*a35);
+  a17=(a17-a10);
+  a10=(a24*a17);
+  a36=arg[3][11];
+  a37=(a15*a36);
+  a10=(a10-a37);
+  a37=5.1549999999999990e-04;
+  a38=arg[3][18];
+  a37=(a37*a38);
+  a38=casadi_sq(a14);
+  a39=casadi_sq(a36);
+  a38=(a38+a39);
+  a38=(a15*a38);
+  a37=(a37+a38);
+  a09=(a06*a09);
+  a35=(a07*a35);
+  a09=(a09+a35);
+  a16=(a16*a09);
+  a37=(a37+a16);
+  a16=(a10/a37);
+  a10=(a10*a16);
+  a18=(a18-a10);
+  a10=(a23*a25);
+  a35=(a18*a10);
+  a14=(a15*a14);
+  a38=(a24*a09);
+  a14=(a14+a38);
+  a38=(a16*a14);
+  a17=(a17-a38);
+  a38=(a25*a29);
+  a39=(a17*a38);
+  a35=(a35-a39);
+  a28=(a28+a35);
+  a35=arg[2][1];
+  a39=arg[3][24];
+  a39=(a34*a39);
+  a25=(a25*a39);
+  a35=(a35-a25);
+  a08=(a29*a08);
+  a36=(a26*a36);
+  a29=(a29-a36);
+  a29=(a15*a29);
+  a23=(a23*a29);
+  a08=(a08-a23);
+  a30=(a06*a30);
+  a31=(a07*a31);
+  a30=(a30+a31);
+  a31=(a24*a30);
+  a33=(a33+a31);
+  a08=(a08+a33);
+  a08=(a35-a08);
+  a33=(a16*a08);
+  a28=(a28+a33);
+  a33=(a05*a28);
+  a26=(a26*a29);
+  a30=(a30+a26);
+  a26=(a10*a17);
+  a15=(a15+a09);
+  a09=(a14/a37);
+  a14=(a14*a09);
+  a15=(a15-a14);
+  a14=(a38*a15);
+  a26=(a26-a14);
+  a30=(a30+a26);
+  a26=(a08*a09);
+  a30=(a30+a26);
+  a26=(a04*a30);
+  a33=(a33-a26);
+  a26=arg[3][1];
+  a14=5.9999999999999998e-02;
+  a29=arg[3][7];
+  a14=(a14+a29);
+  a29=(a20*a14);
+  a29=(a29-a22);
+  a29=(a26*a29);
+  a31=(a20*a29);
+  a33=(a33-a31);
+  a31=(a05*a18);
+  a23=(a04*a17);
+  a31=(a31-a23);
+  a31=(a05*a31);
+  a17=(a05*a17);
+  a36=(a04*a15);
+  a36=(a17-a36);
+  a36=(a04*a36);
+  a31=(a31-a36);
+  a31=(a26+a31);
+  a18=(a04*a18);
+  a17=(a17+a18);
+  a18=(a05*a17);
+  a15=(a05*a15);
+  a23=(a23+a15);
+  a15=(a04*a23);
+  a18=(a18-a15);
+  a15=(a19*a18);
+  a36=arg[3][8];
+  a25=(a26*a36);
+  a15=(a15-a25);
+  a25=1.8749999999999999e-03;
+  a39=arg[3][17];
+  a25=(a25*a39);
+  a39=casadi_sq(a14);
+  a40=casadi_sq(a36);
+  a39=(a39+a40);
+  a39=(a26*a39);
+  a25=(a25+a39);
+  a39=2.2499999999999999e-02;
+  a17=(a04*a17);
+  a23=(a05*a23);
+  a17=(a17+a23);
+  a39=(a39*a17);
+  a25=(a25+a39);
+  a39=(a15/a25);
+  a15=(a15*a39);
+  a31=(a31-a15);
+  a15=(a20*a22);
+  a23=(a31*a15);
+  a14=(a26*a14);
+  a40=(a19*a17);
+  a14=(a14+a40);
+  a40=(a39*a14);
+  a18=(a18-a40);
+  a40=(a20*a02);
+  a41=(a18*a40);
+  a23=(a23+a41);
+  a33=(a33-a23);
+  a23=arg[2][0];
+  a41=arg[3][23];
+  a34=(a34*a41);
+  a34=(a20*a34);
+  a23=(a23-a34);
+  a29=(a02*a29);
+  a36=(a20*a36);
+  a02=(a02-a36);
+  a02=(a26*a02);
+  a22=(a22*a02);
+  a29=(a29+a22);
+  a28=(a04*a28);
+  a30=(a05*a30);
+  a28=(a28+a30);
+  a30=(a19*a28);
+  a35=(a35+a30);
+  a29=(a29+a35);
+  a23=(a23-a29);
+  a29=(a39*a23);
+  a33=(a33+a29);
+  a33=(a03*a33);
+  a20=(a20*a02);
+  a28=(a28+a20);
+  a20=(a15*a18);
+  a26=(a26+a17);
+  a17=(a14/a25);
+  a14=(a14*a17);
+  a26=(a26-a14);
+  a14=(a40*a26);
+  a20=(a20+a14);
+  a28=(a28-a20);
+  a20=(a23*a17);
+  a28=(a28+a20);
+  a28=(a01*a28);
+  a33=(a33-a28);
+  a00=(a00+a33);
+  a33=5.0000000000000000e-01;
+  a28=arg[3][0];
+  a33=(a33*a28);
+  a31=(a03*a31);
+  a28=(a01*a18);
+  a31=(a31-a28);
+  a31=(a03*a31);
+  a18=(a03*a18);
+  a26=(a01*a26);
+  a18=(a18-a26);
+  a18=(a01*a18);
+  a31=(a31-a18);
+  a33=(a33+a31);
+  a00=(a00/a33);
+  a33=(-a00);
+  if (res[0]!=0) res[0][0]=a33;
+  a23=(a23/a25);
+  a03=(a03*a00);
+  a15=(a15+a03);
+  a39=(a39*a15);
+  a01=(a01*a00);
+  a40=(a40-a01);
+  a17=(a17*a40);
+  a39=(a39+a17);
+  a23=(a23+a39);
+  if (res[0]!=0) res[0][1]=a23;
+  a08=(a08/a37);
+  a19=(a19*a23);
+  a19=(a19-a40);
+  a40=(a04*a19);
+  a37=(a05*a15);
+  a40=(a40-a37);
+  a10=(a10+a40);
+  a16=(a16*a10);
+  a05=(a05*a19);
+  a04=(a04*a15);
+  a05=(a05+a04);
+  a05=(a05-a38);
+  a09=(a09*a05);
+  a16=(a16+a09);
+  a16=(a23+a16);
+  a08=(a08-a16);
+  if (res[0]!=0) res[0][2]=a08;
+  a32=(a32/a13);
+  a23=(a23+a08);
+  a24=(a24*a23);
+  a05=(a05+a24);
+  a24=(a07*a05);
+  a08=(a06*a10);
+  a24=(a24-a08);
+  a24=(a24-a27);
+  a12=(a12*a24);
+  a07=(a07*a10);
+  a06=(a06*a05);
+  a07=(a07+a06);
+  a21=(a21+a07);
+  a11=(a11*a21);
+  a12=(a12-a11);
+  a23=(a23+a12);
+  a32=(a32-a23);
+  if (res[0]!=0) res[0][3]=a32;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar3_fd_param(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f14(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int planar3_fd_param_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void planar3_fd_param_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void planar3_fd_param_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void planar3_fd_param_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int planar3_fd_param_n_in(void) { return 4;}
+
+CASADI_SYMBOL_EXPORT casadi_int planar3_fd_param_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real planar3_fd_param_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar3_fd_param_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q_all";
+    case 1: return "v_all";
+    case 2: return "tau";
+    case 3: return "plant";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* planar3_fd_param_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "vdot_all";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar3_fd_param_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s8;
+    case 3: return casadi_s9;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* planar3_fd_param_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int planar3_fd_param_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 4;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int planar3_fd_param_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 4*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* planar3_tip:(q_all[4])->(p_tip[3],R_tip[3x3]) */
+static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10;
   a00=arg[0][0];
   a01=1.4999999999999999e-01;
@@ -2862,7 +3310,7 @@ static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int planar3_tip(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f14(arg, res, iw, w, mem);
+  return casadi_f15(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int planar3_tip_checkout(void) {
@@ -2935,7 +3383,7 @@ CASADI_SYMBOL_EXPORT int planar3_tip_work_bytes(casadi_int *sz_arg, casadi_int* 
 }
 
 /* planar3_base:(q_all[4])->(p_base[3],R_base[3x3]) */
-static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   a0=arg[0][0];
   if (res[0]!=0) res[0][0]=a0;
@@ -2956,7 +3404,7 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int planar3_base(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f15(arg, res, iw, w, mem);
+  return casadi_f16(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int planar3_base_checkout(void) {
@@ -3029,7 +3477,7 @@ CASADI_SYMBOL_EXPORT int planar3_base_work_bytes(casadi_int *sz_arg, casadi_int*
 }
 
 /* planar3_ctrl_vs:(q_all[4],v_all[4],ref[24],mom_hold,gains[18],vdot_b_meas)->(tau[3],qddot_r[3],vdot_b,detA,margin,momentum) */
-static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -3485,7 +3933,7 @@ static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int planar3_ctrl_vs(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f16(arg, res, iw, w, mem);
+  return casadi_f17(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int planar3_ctrl_vs_checkout(void) {
@@ -3539,9 +3987,9 @@ CASADI_SYMBOL_EXPORT const casadi_int* planar3_ctrl_vs_sparsity_in(casadi_int i)
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
-    case 2: return casadi_s9;
+    case 2: return casadi_s10;
     case 3: return casadi_s2;
-    case 4: return casadi_s10;
+    case 4: return casadi_s11;
     case 5: return casadi_s2;
     default: return 0;
   }
@@ -3576,7 +4024,7 @@ CASADI_SYMBOL_EXPORT int planar3_ctrl_vs_work_bytes(casadi_int *sz_arg, casadi_i
 }
 
 /* planar3_ctrl_vs_off:(q_all[4],v_all[4],ref[24],mom_hold,gains[18],vdot_b_meas)->(tau[3],qddot_r[3],vdot_b,detA,margin,momentum) */
-static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -4007,7 +4455,7 @@ static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int planar3_ctrl_vs_off(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f17(arg, res, iw, w, mem);
+  return casadi_f18(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int planar3_ctrl_vs_off_checkout(void) {
@@ -4061,9 +4509,9 @@ CASADI_SYMBOL_EXPORT const casadi_int* planar3_ctrl_vs_off_sparsity_in(casadi_in
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
-    case 2: return casadi_s9;
+    case 2: return casadi_s10;
     case 3: return casadi_s2;
-    case 4: return casadi_s10;
+    case 4: return casadi_s11;
     case 5: return casadi_s2;
     default: return 0;
   }
@@ -4098,7 +4546,7 @@ CASADI_SYMBOL_EXPORT int planar3_ctrl_vs_off_work_bytes(casadi_int *sz_arg, casa
 }
 
 /* planar3_ctrl_mc:(q_all[4],v_all[4],ref[24],mom_hold,gains[18],vdot_b_meas)->(tau[3],qddot_r[3],vdot_b,detA,margin,momentum) */
-static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -4568,7 +5016,7 @@ static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int planar3_ctrl_mc(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f18(arg, res, iw, w, mem);
+  return casadi_f19(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int planar3_ctrl_mc_checkout(void) {
@@ -4622,9 +5070,9 @@ CASADI_SYMBOL_EXPORT const casadi_int* planar3_ctrl_mc_sparsity_in(casadi_int i)
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
-    case 2: return casadi_s9;
+    case 2: return casadi_s10;
     case 3: return casadi_s2;
-    case 4: return casadi_s10;
+    case 4: return casadi_s11;
     case 5: return casadi_s2;
     default: return 0;
   }
@@ -4659,7 +5107,7 @@ CASADI_SYMBOL_EXPORT int planar3_ctrl_mc_work_bytes(casadi_int *sz_arg, casadi_i
 }
 
 /* planar3_ctrl_sr:(q_all[4],v_all[4],ref[24],mom_hold,gains[18],vdot_b_meas)->(tau[3],qddot_r[3],vdot_b,detA,margin,momentum) */
-static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -5147,7 +5595,7 @@ static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int planar3_ctrl_sr(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f19(arg, res, iw, w, mem);
+  return casadi_f20(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int planar3_ctrl_sr_checkout(void) {
@@ -5201,9 +5649,9 @@ CASADI_SYMBOL_EXPORT const casadi_int* planar3_ctrl_sr_sparsity_in(casadi_int i)
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
-    case 2: return casadi_s9;
+    case 2: return casadi_s10;
     case 3: return casadi_s2;
-    case 4: return casadi_s10;
+    case 4: return casadi_s11;
     case 5: return casadi_s2;
     default: return 0;
   }

@@ -272,6 +272,24 @@ int planar3_fd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz
 #define planar3_fd_SZ_RES 1
 #define planar3_fd_SZ_IW 0
 #define planar3_fd_SZ_W 0
+int planar3_fd_param(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int planar3_fd_param_checkout(void);
+void planar3_fd_param_release(int mem);
+void planar3_fd_param_incref(void);
+void planar3_fd_param_decref(void);
+casadi_int planar3_fd_param_n_in(void);
+casadi_int planar3_fd_param_n_out(void);
+casadi_real planar3_fd_param_default_in(casadi_int i);
+const char* planar3_fd_param_name_in(casadi_int i);
+const char* planar3_fd_param_name_out(casadi_int i);
+const casadi_int* planar3_fd_param_sparsity_in(casadi_int i);
+const casadi_int* planar3_fd_param_sparsity_out(casadi_int i);
+int planar3_fd_param_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int planar3_fd_param_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define planar3_fd_param_SZ_ARG 4
+#define planar3_fd_param_SZ_RES 1
+#define planar3_fd_param_SZ_IW 0
+#define planar3_fd_param_SZ_W 0
 int planar3_tip(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int planar3_tip_checkout(void);
 void planar3_tip_release(int mem);

@@ -6,7 +6,7 @@
 #include "planar3.h" /* CasADi's prototypes of the functions below */
 
 #define FBM_INPUT_HASH "sha256:0a3cdfe82bf05d627b57c1a0b25adedf79c2650be94a1d551f36d7e50269be27" /* the model file, the URDF, the tool versions */
-#define FBM_CODE_DIGEST "sha256:6f13e566aad024ba954725ef26fd54bf8ba59b70c4e5a462c606b58875326270" /* planar3.c and planar3.h */
+#define FBM_CODE_DIGEST "sha256:9afe61a9a5f2f4941a2c13cc7dfbe66bee162d4c1814b83edf5b0060879f2f9c" /* planar3.c and planar3.h */
 
 #define PLANAR3_NQ 4 /* generalised coordinates q_all = [q_b; q_m] */
 #define PLANAR3_NV 4 /* generalised velocities v_all */
@@ -70,6 +70,10 @@
 #define PLANAR3_FD_SZ_RES 1
 #define PLANAR3_FD_SZ_IW 0
 #define PLANAR3_FD_SZ_W 0
+#define PLANAR3_FD_PARAM_SZ_ARG 4
+#define PLANAR3_FD_PARAM_SZ_RES 1
+#define PLANAR3_FD_PARAM_SZ_IW 0
+#define PLANAR3_FD_PARAM_SZ_W 0
 #define PLANAR3_TIP_SZ_ARG 1
 #define PLANAR3_TIP_SZ_RES 2
 #define PLANAR3_TIP_SZ_IW 0
@@ -129,8 +133,17 @@
 #define FBM_REF_R_D 3 /* 9 entries */
 #define FBM_REF_V_D 12 /* 6 entries */
 #define FBM_REF_VDOT_D 18 /* 6 entries */
+#define FBM_PLANT_MASS_SCALE 0 /* 4 entries */
+#define FBM_PLANT_COM_OFFSET 4 /* 12 entries */
+#define FBM_PLANT_INERTIA_SCALE 16 /* 4 entries */
+#define FBM_PLANT_PAYLOAD 20 /* 1 entries */
+#define FBM_PLANT_STIFFNESS_SCALE 21 /* 1 entries */
+#define FBM_PLANT_DAMPING_SCALE 22 /* 1 entries */
+#define FBM_PLANT_JOINT_DAMPING_SCALE 23 /* 3 entries */
 #define FBM_NGAIN 18
 #define FBM_NREF 24
+#define FBM_NPLANT 26
+#define FBM_PLANT_NOMINAL {1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 1.0, 0.0, 1.0, 1.0, 1.0, 1.0, 1.0}
 #define FBM_LAW_N_IN 6
 #define FBM_LAW_IN_Q_ALL 0 /* size 4 */
 #define FBM_LAW_IN_V_ALL 1 /* size 4 */

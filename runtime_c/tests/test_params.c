@@ -44,7 +44,12 @@ enum {
     K_MAX_HOLD_STEPS, K_PLANT_MAX_DEFLECTION, K_PLANT_MAX_RATE, K_INITIAL_DEFLECTION, K_MAX_ENTRIES,
     K_KL, K_SELF_MOTION_DAMPING, K_MARGIN_IN, K_MARGIN_OUT, K_OUTSIDE_MODE, K_SR_EPS, K_SR_LAMBDA,
     K_SR_H, K_RETIME, K_RETIME_MARGIN, K_RETIME_MIN_RATE, K_RETIME_TIME, K_PATH_DIRECTION, K_PATH_LENGTH,
-    K_INITIAL_ARM, K_LOG_EVERY, NKEYS
+    K_INITIAL_ARM, K_LOG_EVERY,
+    K_PLANT_MASS_SCALE, K_PLANT_COM_OFFSET, K_PLANT_INERTIA_SCALE, K_PLANT_PAYLOAD,
+    K_PLANT_STIFFNESS_SCALE, K_PLANT_DAMPING_SCALE, K_PLANT_JOINT_DAMPING_SCALE, K_SENSOR_SEED,
+    K_SENSOR_BASE_QUANTUM, K_SENSOR_BASE_NOISE, K_SENSOR_BASE_RATE_QUANTUM, K_SENSOR_BASE_RATE_NOISE,
+    K_SENSOR_RATE_QUANTUM, K_SENSOR_RATE_NOISE, K_SENSOR_BASE_DELAY, K_TORQUE_QUANTUM, K_TORQUE_BIAS,
+    NKEYS
 };
 
 /* In the order of params.h. */
@@ -54,9 +59,13 @@ static const char *const KEY_NAMES[NKEYS] = {
     "max_hold_steps", "plant_max_deflection", "plant_max_rate", "initial_deflection", "max_entries",
     "kl", "self_motion_damping", "margin_in", "margin_out", "outside_mode", "sr_eps", "sr_lambda",
     "sr_h", "retime", "retime_margin", "retime_min_rate", "retime_time", "path_direction", "path_length",
-    "initial_arm", "log_every"};
+    "initial_arm", "log_every",
+    "plant_mass_scale", "plant_com_offset", "plant_inertia_scale", "plant_payload",
+    "plant_stiffness_scale", "plant_damping_scale", "plant_joint_damping_scale", "sensor_seed",
+    "sensor_base_quantum", "sensor_base_noise", "sensor_base_rate_quantum", "sensor_base_rate_noise",
+    "sensor_rate_quantum", "sensor_rate_noise", "sensor_base_delay", "torque_quantum", "torque_bias"};
 
-static char g_value[NKEYS][256];
+static char g_value[NKEYS][512];
 
 /* "inside_mode must be one of vs, vs_off, mc, ...; got '<got>'": the modes of the generated
  * header, listed as the parser lists them (adding a mode needs no edit here). */
@@ -77,6 +86,13 @@ static double kvs_at(int i) { return 5.5 + (double)i; }
 static double kmc_at(int i) { return 0.25 * (double)(i + 1); }
 static double defl_at(int i) { return (i % 2 == 0) ? 0.01 : -0.02; }
 static double arm_at(int i) { return 0.1 * (double)(i + 1) - 0.35; }
+static double mass_scale_at(int i) { return 0.5 + 0.125 * (double)(i % 7); }
+static double com_at(int i) { return 0.0625 * (double)(i % 5) - 0.125; }
+static double inertia_scale_at(int i) { return 2.0 - 0.25 * (double)(i % 4); }
+static double stiffness_at(int i) { return 0.75 + 0.5 * (double)i; }
+static double damping_at(int i) { return 0.5 * (double)i; }
+static double joint_damping_at(int i) { return 1.5 + 0.25 * (double)i; }
+static double bias_at(int i) { return (i % 2 == 0) ? 0.015625 : -0.03125; }
 
 /* A list of n numbers f(0..n-1), blank-separated (a tab after the first one). */
 static void list_text(char *out, size_t cap, int n, double (*f)(int))
@@ -135,6 +151,23 @@ static void init_valid(void)
     (void)snprintf(g_value[K_PATH_LENGTH], sizeof g_value[0], "0.75");
     list_text(g_value[K_INITIAL_ARM], sizeof g_value[0], FBM_NA, arm_at);
     (void)snprintf(g_value[K_LOG_EVERY], sizeof g_value[0], "7");
+    list_text(g_value[K_PLANT_MASS_SCALE], sizeof g_value[0], FBM_NV, mass_scale_at);
+    list_text(g_value[K_PLANT_COM_OFFSET], sizeof g_value[0], 3 * FBM_NV, com_at);
+    list_text(g_value[K_PLANT_INERTIA_SCALE], sizeof g_value[0], FBM_NV, inertia_scale_at);
+    (void)snprintf(g_value[K_PLANT_PAYLOAD], sizeof g_value[0], "12.5");
+    list_text(g_value[K_PLANT_STIFFNESS_SCALE], sizeof g_value[0], FBM_NB, stiffness_at);
+    list_text(g_value[K_PLANT_DAMPING_SCALE], sizeof g_value[0], FBM_NB, damping_at);
+    list_text(g_value[K_PLANT_JOINT_DAMPING_SCALE], sizeof g_value[0], FBM_NA, joint_damping_at);
+    (void)snprintf(g_value[K_SENSOR_SEED], sizeof g_value[0], "123456789");
+    (void)snprintf(g_value[K_SENSOR_BASE_QUANTUM], sizeof g_value[0], "1e-6");
+    (void)snprintf(g_value[K_SENSOR_BASE_NOISE], sizeof g_value[0], "2e-6");
+    (void)snprintf(g_value[K_SENSOR_BASE_RATE_QUANTUM], sizeof g_value[0], "3e-5");
+    (void)snprintf(g_value[K_SENSOR_BASE_RATE_NOISE], sizeof g_value[0], "4e-4");
+    (void)snprintf(g_value[K_SENSOR_RATE_QUANTUM], sizeof g_value[0], "5e-5");
+    (void)snprintf(g_value[K_SENSOR_RATE_NOISE], sizeof g_value[0], "6e-4");
+    (void)snprintf(g_value[K_SENSOR_BASE_DELAY], sizeof g_value[0], "3");
+    (void)snprintf(g_value[K_TORQUE_QUANTUM], sizeof g_value[0], "4.8828125e-4");
+    list_text(g_value[K_TORQUE_BIAS], sizeof g_value[0], FBM_NA, bias_at);
 }
 
 typedef struct {
@@ -400,6 +433,27 @@ static int values_are_valid(const sil_params_t *p)
         ok = ok && same(p->initial_arm[i], arm_at(i));
     }
     ok = ok && p->log_every == 7;
+    for (i = 0; i < FBM_NV; ++i) {
+        ok = ok && same(p->plant_params[FBM_PLANT_MASS_SCALE + i], mass_scale_at(i)) &&
+             same(p->plant_params[FBM_PLANT_INERTIA_SCALE + i], inertia_scale_at(i));
+    }
+    for (i = 0; i < 3 * FBM_NV; ++i) {
+        ok = ok && same(p->plant_params[FBM_PLANT_COM_OFFSET + i], com_at(i));
+    }
+    ok = ok && same(p->plant_params[FBM_PLANT_PAYLOAD], 12.5);
+    for (i = 0; i < FBM_NB; ++i) {
+        ok = ok && same(p->plant_params[FBM_PLANT_STIFFNESS_SCALE + i], stiffness_at(i)) &&
+             same(p->plant_params[FBM_PLANT_DAMPING_SCALE + i], damping_at(i));
+    }
+    for (i = 0; i < FBM_NA; ++i) {
+        ok = ok && same(p->plant_params[FBM_PLANT_JOINT_DAMPING_SCALE + i], joint_damping_at(i)) &&
+             same(p->sensors.torque_bias[i], bias_at(i));
+    }
+    ok = ok && p->sensors.seed == 123456789 && same(p->sensors.base_quantum, 1e-6) &&
+         same(p->sensors.base_noise, 2e-6) && same(p->sensors.base_rate_quantum, 3e-5) &&
+         same(p->sensors.base_rate_noise, 4e-4) && same(p->sensors.rate_quantum, 5e-5) &&
+         same(p->sensors.rate_noise, 6e-4) && p->sensors.base_delay == 3 &&
+         same(p->sensors.torque_quantum, 4.8828125e-4);
     return ok;
 }
 
@@ -453,6 +507,10 @@ static void test_valid(void)
             {K_SELF_MOTION_DAMPING, "never"}, {K_SELF_MOTION_DAMPING, "always"}, {K_MARGIN_OUT, "0.002"},
             {K_MARGIN_OUT, "1"},
             {K_OUTSIDE_MODE, "sr"}, {K_SR_H, "1"}, {K_RETIME_MIN_RATE, "1"},
+            {K_PLANT_PAYLOAD, "0"}, {K_PLANT_PAYLOAD, "1e5"}, {K_SENSOR_SEED, "0"},
+            {K_SENSOR_SEED, "999999999"}, {K_SENSOR_BASE_DELAY, "0"}, {K_SENSOR_BASE_DELAY, "100"},
+            {K_SENSOR_BASE_NOISE, "0"}, {K_SENSOR_RATE_NOISE, "1"}, {K_TORQUE_QUANTUM, "0"},
+            {K_TORQUE_QUANTUM, "1"},
         };
         size_t i;
         for (i = 0u; i < sizeof cases / sizeof cases[0]; ++i) {
@@ -882,6 +940,19 @@ static void test_ranges(void)
         {K_LOG_EVERY, "-1", "log_every must be in [0, 1000000]"},
         {K_LOG_EVERY, "1.5", "log_every must be an integer"},
         {K_PATH_DIRECTION, "0 2 0", "path_direction value 2 must be in [-1, 1], together a unit vector"},
+        {K_PLANT_PAYLOAD, "-1", "plant_payload must be in [0, 1e5] kg; got '-1'"},
+        {K_PLANT_PAYLOAD, "100001", "plant_payload must be in [0, 1e5] kg"},
+        {K_SENSOR_SEED, "-1", "sensor_seed must be in [0, 999999999]; got '-1'"},
+        {K_SENSOR_SEED, "1.5", "sensor_seed must be an integer"},
+        {K_SENSOR_BASE_QUANTUM, "-1e-9", "sensor_base_quantum must be in [0, 1]"},
+        {K_SENSOR_BASE_NOISE, "1.5", "sensor_base_noise must be in [0, 1]; got '1.5'"},
+        {K_SENSOR_BASE_RATE_QUANTUM, "2", "sensor_base_rate_quantum must be in [0, 1]"},
+        {K_SENSOR_BASE_RATE_NOISE, "-0.1", "sensor_base_rate_noise must be in [0, 1]"},
+        {K_SENSOR_RATE_QUANTUM, "-1", "sensor_rate_quantum must be in [0, 1]"},
+        {K_SENSOR_RATE_NOISE, "nan", "sensor_rate_noise must be a decimal number"},
+        {K_SENSOR_BASE_DELAY, "101", "sensor_base_delay must be in [0, 100] steps; got '101'"},
+        {K_SENSOR_BASE_DELAY, "-1", "sensor_base_delay must be in [0, 100] steps"},
+        {K_TORQUE_QUANTUM, "1.01", "torque_quantum must be in [0, 1] (times the torque limit)"},
     };
     size_t i;
     char name[160];
@@ -914,6 +985,58 @@ static void test_ranges(void)
                 (void)snprintf(want, sizeof want, "%s value %d must be >= 0; got '-2'", KEY_NAMES[keys[q]], n);
             }
             (void)expect_fail(name, g_text, len, want);
+        }
+    }
+    /* The plant's and the sensors' lists: one entry out of its range (the last, or the first). */
+    {
+        static const struct {
+            int key;
+            int n;
+            int last;          /* the bad entry is the last one (else the first) */
+            const char *bad;
+            const char *expect;
+        } lists[] = {
+            {K_PLANT_MASS_SCALE, FBM_NV, 1, "0.05", "in [0.1, 10]"},
+            {K_PLANT_MASS_SCALE, FBM_NV, 0, "10.5", "in [0.1, 10]"},
+            {K_PLANT_COM_OFFSET, 3 * FBM_NV, 1, "-10.5", "in [-10, 10] m"},
+            {K_PLANT_INERTIA_SCALE, FBM_NV, 0, "0", "in [0.1, 10]"},
+            {K_PLANT_STIFFNESS_SCALE, FBM_NB, 1, "0.09", "in [0.1, 10]"},
+            {K_PLANT_DAMPING_SCALE, FBM_NB, 1, "-0.5", "in [0, 10]"},
+            {K_PLANT_JOINT_DAMPING_SCALE, FBM_NA, 1, "11", "in [0, 10]"},
+            {K_TORQUE_BIAS, FBM_NA, 1, "-1.5", "in [-1, 1] (times the torque limit)"},
+        };
+        size_t q;
+        for (q = 0u; q < sizeof lists / sizeof lists[0]; ++q) {
+            int n = lists[q].n;
+            int at = lists[q].last ? n : 1;
+            size_t len;
+            list[0] = '\0';
+            for (j = 1; j <= n; ++j) {
+                (void)strcat(list, j == 1 ? "" : " ");
+                (void)strcat(list, j == at ? lists[q].bad : "1");
+            }
+            len = with_value(g_text, sizeof g_text, lists[q].key, list);
+            (void)snprintf(name, sizeof name, "out of range: %s entry %d = %s", KEY_NAMES[lists[q].key], at,
+                           lists[q].bad);
+            if (n == 1) {
+                (void)snprintf(want, sizeof want, "line %lu: %s must be %s; got '%s'",
+                               (unsigned long)line_of(g_text, len, KEY_NAMES[lists[q].key], 1),
+                               KEY_NAMES[lists[q].key], lists[q].expect, lists[q].bad);
+            } else {
+                (void)snprintf(want, sizeof want, "line %lu: %s value %d must be %s; got '%s'",
+                               (unsigned long)line_of(g_text, len, KEY_NAMES[lists[q].key], 1),
+                               KEY_NAMES[lists[q].key], at, lists[q].expect, lists[q].bad);
+            }
+            (void)expect_fail(name, g_text, len, want);
+        }
+        /* A list of the wrong length: the layout's length is named. */
+        {
+            size_t len = with_value(g_text, sizeof g_text, K_PLANT_COM_OFFSET, ones(FBM_NV));
+            (void)snprintf(want, sizeof want, "plant_com_offset expects %d values, got %d", 3 * FBM_NV, FBM_NV);
+            (void)expect_fail("wrong count: plant_com_offset with FBM_NV values", g_text, len, want);
+            len = with_value(g_text, sizeof g_text, K_TORQUE_BIAS, ones(FBM_NA + 1));
+            (void)snprintf(want, sizeof want, "torque_bias expects %d values, got %d", FBM_NA, FBM_NA + 1);
+            (void)expect_fail("wrong count: torque_bias with FBM_NA + 1 values", g_text, len, want);
         }
     }
     /* Cross-key: t_out > t_in. */

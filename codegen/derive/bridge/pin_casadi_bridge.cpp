@@ -5,6 +5,7 @@
 // casadi.Function.load().  Built once by `make setup`; it knows nothing about any model.
 //
 // usage: pin_casadi_bridge URDF OUTDIR [--gravity GX GY GZ] [--frame NAME]... [--subtree JOINT]...
+//                          [--parametric]
 //
 // Files written to OUTDIR (q: nq, v and a: nv, all symbols in Pinocchio's joint order):
 //   crba.casadi        q -> M (nv x nv, both triangles filled)
@@ -16,6 +17,12 @@
 //                      J_lwa: LOCAL_WORLD_ALIGNED, rows [linear; angular];
 //                      a_drift: classical acceleration at a = 0, LOCAL_WORLD_ALIGNED (= Jdot v)
 //   subtree_<JOINT>.casadi q -> com (3), Jcom (3 x nv), mass (1)        subtree rooted at JOINT
+// With --parametric, also:
+//   aba_param.casadi   q, v, tau, pi (10 nv) -> a                        ABA on symbolic inertias
+//   dynamic_parameters.casadi () -> pi (10 nv)                          the URDF's, as aba uses them
+//                      pi: per joint in order, Pinocchio's dynamic parameters of its body
+//                      [m, m c_x, m c_y, m c_z, I_xx, I_xy, I_yy, I_xz, I_yz, I_zz] (c the centre
+//                      of mass and I the rotational inertia about the joint frame's origin, in it)
 // Exit status: 0 on success, 2 on a usage error, 3 on a model error (message on stderr).
 
 #include <pinocchio/autodiff/casadi.hpp>
@@ -55,6 +62,7 @@ namespace
     double gravity[3] = {0.0, 0.0, -9.81};
     std::vector<std::string> frames;
     std::vector<std::string> subtrees;
+    bool parametric = false;
   };
 
   struct UsageError : std::runtime_error
@@ -69,7 +77,7 @@ namespace
 
   const char * const kUsage =
     "usage: pin_casadi_bridge URDF OUTDIR [--gravity GX GY GZ] [--frame NAME]... "
-    "[--subtree JOINT]...";
+    "[--subtree JOINT]... [--parametric]";
 
   double parse_number(const std::string & text)
   {
@@ -108,6 +116,8 @@ namespace
           throw UsageError(arg + " expects a name");
         (arg == "--frame" ? opt.frames : opt.subtrees).push_back(argv[++i]);
       }
+      else if (arg == "--parametric")
+        opt.parametric = true;
       else if (!arg.empty() && arg[0] == '-')
         throw UsageError("unknown option '" + arg + "'");
       else
@@ -172,6 +182,28 @@ namespace
     // numerically (double) WORLD is the faster one, which is what bench/baseline.cpp uses.
     pinocchio::aba(model, data, q.eig, v.eig, tau.eig, pinocchio::Convention::LOCAL);
     save(opt, "aba", {q.sx, v.sx, tau.sx}, {"q", "v", "tau"}, {to_sx(data.ddq)}, {"a"});
+  }
+
+  // ABA with every body's inertia a function of symbols (Pinocchio's FromDynamicParameters),
+  // and the dynamic parameters of the URDF's bodies (after the snapping), which give back aba.
+  void emit_parametric(const Options & opt, const ADModel & ad_model, const Model & numeric_model)
+  {
+    const int nb = static_cast<int>(ad_model.njoints) - 1;
+    ADModel model = ad_model;
+    SymVector q("q", model.nq), v("v", model.nv), tau("tau", model.nv), pi("pi", 10 * nb);
+    Eigen::VectorXd nominal(10 * nb);
+    for (int j = 0; j < nb; ++j)
+    {
+      model.inertias[j + 1] =
+        pinocchio::InertiaTpl<SX>::FromDynamicParameters(pi.eig.segment(10 * j, 10));
+      nominal.segment(10 * j, 10) = numeric_model.inertias[j + 1].toDynamicParameters();
+    }
+    ADData data(model);
+    pinocchio::aba(model, data, q.eig, v.eig, tau.eig, pinocchio::Convention::LOCAL);
+    save(
+      opt, "aba_param", {q.sx, v.sx, tau.sx, pi.sx}, {"q", "v", "tau", "pi"}, {to_sx(data.ddq)},
+      {"a"});
+    save(opt, "dynamic_parameters", {}, {}, {to_sx(nominal.cast<SX>())}, {"pi"});
   }
 
   void emit_mass_distribution(const Options & opt, const ADModel & model)
@@ -313,6 +345,8 @@ int main(int argc, char ** argv)
     const Model model = load_model(opt);
     const ADModel ad_model = model.cast<SX>();
     emit_dynamics(opt, ad_model);
+    if (opt.parametric)
+      emit_parametric(opt, ad_model, model);
     emit_mass_distribution(opt, ad_model);
     for (const std::string & frame : opt.frames)
       emit_frame(opt, ad_model, model, frame);
