@@ -1,5 +1,5 @@
-"""The ``fbm`` command line: build the bridge, generate C, scan a path, simulate, sweep paths, analyse,
-report."""
+"""The ``fbm`` command line: build the bridge, generate C, scan a path, simulate, sweep paths, run
+campaigns and singularity maps on Dask, analyse, report."""
 
 from __future__ import annotations
 
@@ -103,6 +103,47 @@ def _cmd_simulate(args):
         print(summary_table(ref, metrics), flush=True)
 
 
+def _cmd_campaign(args):
+    from .paths import relative
+    from .sim.campaign import format_summary, load_campaign, results_dir, run_campaign
+    from .sim.engine import dask_client
+
+    campaigns = [load_campaign(path) for path in args.files]  # every file checked before any run
+    with dask_client(args.scheduler, args.workers) as client:
+        for campaign in campaigns:
+            print(f"== campaign {campaign.name}: {relative(campaign.path)}", flush=True)
+            _, summary = run_campaign(campaign, client, out_dir=args.out, progress=not args.quiet)
+            print(format_summary(summary))
+            print(f"results: {relative(results_dir(campaign, args.out))}/", flush=True)
+
+
+def _cmd_campaign_report(args):
+    from .paper.campaigns import write_campaign_report
+    from .paths import relative
+
+    print(f"report: {relative(write_campaign_report(args.out))}")
+
+
+def _cmd_singularity_map(args):
+    from .paths import relative
+    from .sim.engine import dask_client
+    from .sim.singmap import singularity_map, write_map
+
+    with dask_client(args.scheduler, args.workers) as client:
+        for model in args.models:
+            result = singularity_map(model, client, samples=args.samples, batch=args.batch)
+            for path in write_map(result, args.out):
+                print(f"{model}: {relative(path)}")
+
+
+def _add_engine_options(p):
+    p.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                   help="an existing Dask scheduler (tcp://host:8786); default: a local cluster")
+    p.add_argument("--workers", type=_positive_int, default=None,
+                   help="workers of the local cluster (default: one per core)")
+    p.add_argument("--out", type=Path, default=OUT_DIR, help="output folder (default: out/)")
+
+
 def _cmd_report(args):
     from .paths import relative
     from .paper.report import write_report
@@ -162,6 +203,25 @@ def build_parser():
     p.add_argument("--out", type=Path, default=OUT_DIR, help="output folder (default: out/); runs in <out>/sweep/")
     p.add_argument("--markdown", type=Path, default=None, help="also write the tables to this file")
     p.set_defaults(run=_cmd_sweep)
+
+    p = sub.add_parser("campaign", help="a grid or Monte Carlo of SIL runs over scenarios and parameter "
+                                        "distributions, on Dask; results in <out>/campaigns/<name>/")
+    p.add_argument("files", nargs="+", type=Path, metavar="FILE", help="campaign files (.toml, docs/campaigns.md)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_engine_options(p)
+    p.set_defaults(run=_cmd_campaign)
+
+    p = sub.add_parser("campaign-report", help="<out>/campaigns/report.html from the campaigns' results")
+    p.add_argument("--out", type=Path, default=OUT_DIR, help="output folder (default: out/)")
+    p.set_defaults(run=_cmd_campaign_report)
+
+    p = sub.add_parser("singularity-map", help="det A and the reaction margin over a grid of postures, "
+                                               "with the generated C on Dask: <out>/maps/<model>.png, .svg")
+    p.add_argument("models", nargs="+", metavar="MODEL")
+    p.add_argument("--samples", type=_positive_int, default=201, help="grid points per axis (default: 201)")
+    p.add_argument("--batch", type=_positive_int, default=4096, help="postures per task (default: 4096)")
+    _add_engine_options(p)
+    p.set_defaults(run=_cmd_singularity_map)
 
     p = sub.add_parser("report", help="figures and out/report.html from the logs of the paper's scenarios and the versions of Sim. B")
     p.set_defaults(run=_cmd_report)

@@ -1,4 +1,4 @@
-"""Replacing a folder of files as a whole, and a lock against a second writer.
+"""Replacing a folder of files as a whole, a lock against a second writer, and one file written whole.
 
 A generated folder is a set of files that belong together (the C, its headers, the manifest
 that Make takes as the stamp), so it is never updated file by file: the new tree is written
@@ -91,3 +91,21 @@ def exclusive(lock_file):
             yield
         finally:
             fcntl.flock(f.fileno(), fcntl.LOCK_UN)
+
+
+def write_file(path, write):
+    """Write one file whole: ``write(temporary_path)`` fills a temporary file beside ``path``
+    (same suffix, so writers that pick a format by it work), which is then renamed onto it; on a
+    failure the temporary file is removed and ``path`` is left as it was."""
+    import tempfile
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
+    os.close(fd)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)

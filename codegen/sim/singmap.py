@@ -1,0 +1,106 @@
+"""Singularity maps: ``det A``, its row-normalised form and the reaction margin (the generated
+``<model>_measures``) over a grid of postures, two actuated joints over a full turn and every
+other coordinate at the model's start posture, computed in batches with the compiled C on the
+Dask engine (:mod:`codegen.sim.engine`).
+"""
+
+from __future__ import annotations
+
+import functools
+from pathlib import Path
+
+import numpy as np
+
+from ..emit.atomic import write_file
+from ..model import load_model
+from ..paths import OUT_DIR
+from .engine import run_tasks
+
+#: Per model, the two actuated joints of the map: the planar arm's elbow and wrist; the SFA's
+#: shoulder and elbow pitch (the joints the paper's tip path moves most). A model not listed
+#: gets its last two actuated joints.
+MAP_JOINTS = {"planar3": ("joint2", "joint3"), "jemrms_sfa": ("sfa_shoulder_pitch", "sfa_elbow_pitch")}
+#: The outputs of ``measures`` kept (names of the generated function's outputs).
+MEASURES = ("detA", "hadamard", "margin")
+
+
+@functools.lru_cache(maxsize=None)
+def _measures(model_name, count):
+    """``measures`` of the compiled library, mapped over ``count`` postures (one per column)."""
+    from ..emit.compiled import load_compiled
+
+    return load_compiled(model_name)["measures"].map(count)
+
+
+def evaluate_batch(task):
+    """The measures at a batch of postures (on a worker): ``{name: array}``."""
+    model_name, postures = task
+    f = _measures(model_name, postures.shape[0])
+    out = f(q_all=postures.T)
+    return {name: np.asarray(out[name], float).ravel() for name in MEASURES}
+
+
+def map_joints(model):
+    """The two joints of a model's map and their indices in ``q_all``."""
+    names = MAP_JOINTS.get(model.name, model.actuated_joints[-2:])
+    return names, [model.k + model.actuated_joints.index(n) for n in names]
+
+
+def postures(model, samples):
+    """The grid: every coordinate at the start posture, the two map joints over [-pi, pi)."""
+    _, index = map_joints(model)
+    axis = np.linspace(-np.pi, np.pi, samples, endpoint=False)
+    a, b = np.meshgrid(axis, axis, indexing="ij")
+    q = np.tile(model.q_rest, (a.size, 1))
+    q[:, index[0]], q[:, index[1]] = a.ravel(), b.ravel()
+    return axis, q
+
+
+def singularity_map(model_name, client, samples=201, batch=4096, progress=True):
+    """The map of a model: the grid's axis and the measures on it (``samples x samples`` each)."""
+    model = load_model(model_name)
+    axis, q = postures(model, samples)
+    tasks = [(model.name, q[i:i + batch]) for i in range(0, len(q), batch)]
+
+    def failed(task, message):
+        raise RuntimeError(f"{model.name}: a batch of the singularity map failed: {message}")
+
+    parts = run_tasks(client, evaluate_batch, tasks, failed, progress=progress)
+    values = {name: np.concatenate([p[name] for p in parts]).reshape(samples, samples) for name in MEASURES}
+    names, _ = map_joints(model)
+    return {"model": model, "joints": names, "axis": axis, **values}
+
+
+def write_map(result, out_dir=OUT_DIR):
+    """``<out>/maps/<model>.png`` and ``.svg`` (the normalised ``det A`` and the reaction margin,
+    the zero set of ``det A`` on both, the start posture marked) and ``.npz`` (the numbers)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    model, axis = result["model"], np.degrees(result["axis"])
+    folder = Path(out_dir) / "maps"
+    folder.mkdir(parents=True, exist_ok=True)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.6), constrained_layout=True)
+    _, index = map_joints(model)
+    start = np.degrees(model.q_rest[index])
+    panels = (("hadamard", "det A / prod |rows of A| (sign: side of the singularity)", "RdBu", (-1, 1)),
+              ("margin", "reaction margin k / (|H_bm|_F |(H_bm P_Je)^+|_F)", "viridis", (0, None)))
+    for ax, (name, title, cmap, (lo, hi)) in zip(axes, panels):
+        values = result[name]
+        hi = hi if hi is not None else float(np.nanmax(values))
+        mesh = ax.pcolormesh(axis, axis, values.T, cmap=cmap, vmin=lo, vmax=hi, shading="nearest")
+        ax.contour(axis, axis, result["detA"].T, levels=[0.0], colors="k", linewidths=0.8)
+        ax.plot(*start, "w*", ms=12, mec="k")
+        ax.set(xlabel=f"{result['joints'][0]} (deg)", ylabel=f"{result['joints'][1]} (deg)", title=title)
+        fig.colorbar(mesh, ax=ax)
+    fig.suptitle(f"{model.name}: the dynamic singularity (black: det A = 0) over two joints, "
+                 "the others at the start posture (star)")
+    paths = [folder / f"{model.name}.png", folder / f"{model.name}.svg"]
+    write_file(paths[0], lambda tmp: fig.savefig(tmp, dpi=110))
+    write_file(paths[1], lambda tmp: fig.savefig(tmp))
+    plt.close(fig)
+    data = folder / f"{model.name}.npz"
+    write_file(data, lambda tmp: np.savez(tmp, axis=result["axis"], joints=np.array(result["joints"]),
+                                          **{name: result[name] for name in MEASURES}))
+    return paths + [data]

@@ -1,0 +1,209 @@
+"""Campaigns on the Dask engine: the results equal the same runs done one by one, a worker killed
+mid-campaign loses no run, a failing run is recorded as failed, the same seed gives the same
+runs, bad campaign files are refused with a message; and the singularity maps equal the
+measures evaluated posture by posture."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+
+from codegen.paths import BUILD_DIR, REPO_ROOT
+from codegen.scenario import load_scenario
+from codegen.sim import campaign as cmp
+from codegen.sim.engine import dask_client, run_tasks
+from codegen.sim.simulate import run_scenario
+
+from helpers import require_built
+
+#: What a run's wall time is: the only metric that may differ between two runs of the same file.
+TIMED = ("wall_time",)
+
+SMALL = """
+description = "test: two laws on the slow path, short, plants and sensors drawn"
+scenarios = ["planar3/slow_vs_off", "planar3/slow_sr"]
+seed = 5
+runs = {runs}
+
+[parameters]
+duration = {{value = 1.0}}
+rest = {{value = 0.2}}
+plant_mass_scale = {{uniform = [0.9, 1.1]}}
+plant_stiffness_scale = {{uniform = [0.8, 1.2]}}
+sensor_base_noise = {{value = 1e-6}}
+sensor_rate_noise = {{value = 1e-4}}
+sensor_base_delay = {{choice = [0, 1, 2]}}
+torque_bias = {{uniform = [-1e-3, 1e-3]}}
+"""
+
+
+@pytest.fixture(scope="module")
+def built():
+    for model in ("planar3",):
+        require_built(BUILD_DIR / model / "fbm_sil", "make runtime")
+
+
+def _write(tmp_path, text, name="small"):
+    path = tmp_path / f"{name}.toml"
+    path.write_text(textwrap.dedent(text))
+    return path
+
+
+@pytest.fixture(scope="module")
+def client(built):
+    with dask_client(workers=2) as c:
+        yield c
+
+
+def _one_by_one(campaign, row, out_dir):
+    """The run of a results row done alone with run_scenario (Scenario.with_params)."""
+    spec = next(s for s in cmp.run_specs(campaign, out_dir) if s["run"] == row["run"])
+    scenario = load_scenario(row["scenario"]).with_params(row["run"], log_every=0, **spec["values"])
+    return run_scenario(scenario, out_dir=out_dir, progress=False)
+
+
+def _same_metrics(row, metrics):
+    for key in cmp.METRICS:
+        if key in TIMED:
+            continue
+        got = row["outcome" if key == "status" else key]
+        assert np.array_equal(np.asarray(got), np.asarray(metrics[key])), f"{row['run']}: {key} {got} != {metrics[key]}"
+
+
+def test_campaign_equals_the_runs_one_by_one(client, tmp_path):
+    campaign = cmp.load_campaign(_write(tmp_path, SMALL.format(runs=5)))
+    frame, summary = cmp.run_campaign(campaign, client, out_dir=tmp_path / "out", progress=False)
+    assert len(frame) == 10 and frame["run"].is_unique and (frame["status"] == "ok").all()
+    for _, row in frame.iterrows():
+        _same_metrics(row, _one_by_one(campaign, row, tmp_path / "single"))
+    # written whole, and read back as written
+    loaded, on_disk = cmp.load_results(tmp_path / "out" / "campaigns" / "small")
+    assert on_disk["scenarios"] == summary["scenarios"] and list(loaded["run"]) == list(frame["run"])
+    rates = {ref: s["success_rate"] for ref, s in summary["scenarios"].items()}
+    for ref, rate in rates.items():
+        assert rate == pytest.approx(frame[frame["scenario"] == ref]["success"].mean())
+    # the draws are common to the laws: the same plant for both scenarios of a draw
+    for draw, rows in frame.groupby("draw"):
+        assert len({tuple(r) for r in rows["p.plant_mass_scale"]}) == 1
+        assert rows["seed"].nunique() == 1
+
+
+def test_same_seed_same_runs_other_seed_other_runs(tmp_path, built):
+    a = cmp.run_specs(cmp.load_campaign(_write(tmp_path, SMALL.format(runs=4), "a")), tmp_path)
+    b = cmp.run_specs(cmp.load_campaign(_write(tmp_path, SMALL.format(runs=4), "b")), tmp_path)
+    c = cmp.run_specs(cmp.load_campaign(_write(tmp_path, SMALL.format(runs=4).replace("seed = 5", "seed = 6"), "c")),
+                      tmp_path)
+    assert [s["params_text"] for s in a] == [s["params_text"] for s in b]
+    assert all(x["params_text"] != y["params_text"] for x, y in zip(a, c))
+
+
+def test_a_killed_worker_loses_no_run(built, tmp_path):
+    """SIGKILL a worker while it runs a chunk: its nanny restarts it, the scheduler runs the chunk
+    again (one death is within the retry), and every run ends ok with the metrics of the run alone."""
+    campaign = cmp.load_campaign(_write(tmp_path, SMALL.format(runs=6)))
+    killed = []
+    with dask_client(workers=2) as c:
+        pids = c.run(os.getpid)
+
+        def kill_one(index, row):
+            if killed:
+                return
+            busy = [address for address, keys in c.processing().items() if keys]
+            if busy:
+                killed.append(pids[busy[0]])
+                os.kill(killed[0], signal.SIGKILL)
+
+        frame, summary = cmp.run_campaign(campaign, c, out_dir=tmp_path / "out", progress=False, on_result=kill_one)
+        restarted = c.run(os.getpid)
+    assert killed and killed[0] not in restarted.values(), "no worker was killed"
+    assert len(frame) == 12 and frame["run"].is_unique and (frame["status"] == "ok").all(), frame["error"].tolist()
+    assert all(s["failed"] == 0 and s["runs"] == 6 for s in summary["scenarios"].values())
+    for _, row in frame.iterrows():
+        _same_metrics(row, _one_by_one(campaign, row, tmp_path / "single"))
+
+
+def test_a_task_whose_worker_dies_every_time_is_recorded_as_failed(built):
+    """os._exit(3) kills the worker that runs it: tried twice (allowed_failures = 1), then recorded
+    with the reason."""
+    with dask_client(workers=2) as c:
+        results = run_tasks(c, os._exit, [3], lambda spec, message: ("failed", spec, message), progress=False)
+    assert results == [("failed", 3, "its worker died 2 times")]
+
+
+def test_a_failing_run_is_retried_then_recorded_as_failed(client, tmp_path):
+    campaign = cmp.load_campaign(_write(tmp_path, SMALL.format(runs=1)))
+    specs = cmp.run_specs(campaign, tmp_path)
+    specs[1] = dict(specs[1], params_text=specs[1]["params_text"].replace("dt = 0.001", "dt = 5"))
+    rows = [row for chunk in run_tasks(client, cmp.run_chunk, [specs], cmp._chunk_failed, progress=False)
+            for row in chunk]
+    assert [(r["status"], r["attempts"]) for r in rows] == [("ok", 1), ("failed", 2)]
+    assert "dt must be in (0, 0.1] s" in rows[1]["error"] and rows[1]["success"] is False
+
+
+def test_chunks_keep_every_run_once_and_in_order():
+    specs = list(range(1000))
+    for workers in (1, 2, 7):
+        parts = cmp.chunks(specs, workers)
+        assert [x for part in parts for x in part] == specs
+        assert max(map(len, parts)) <= 16 and (len(parts) >= 8 * workers or len(parts[0]) == 1)
+
+
+BAD_FILES = [
+    ("seed = 5", "", "missing key 'seed'"),
+    ('scenarios = ["planar3/slow_vs_off", "planar3/slow_sr"]', "", "missing key 'scenarios'"),
+    ("runs = 5", "runs = 5\nbogus = 1", "unknown key 'bogus'"),
+    ("runs = 5", "runs = 0", "runs must be an integer in [1, 1000000], got 0"),
+    ('"planar3/slow_sr"]', '"jemrms_sfa/sim_sr"]', "the scenarios must be of one model"),
+    ('"planar3/slow_sr"]', '"planar3/nope"]', "scenario file not found"),
+    ("[0.9, 1.1]}\nplant_s", "[1.1, 0.9]}\nplant_s", "uniform needs low <= high"),
+    ("plant_mass_scale = {uniform", "plant_mass_scale = {gauss", "must be one of {value = a number or a list}"),
+    ("plant_mass_scale =", "plant_mas_scale =", "unknown parameter [parameters].plant_mas_scale"),
+    ("[0.9, 1.1]}\nplant_s", "[0.01, 0.05]}\nplant_s", "[plant].mass_scale value 1 must be in [0.1, 10]"),
+    ("choice = [0, 1, 2]", "choice = [1000]", "[sensors].base_delay must be in [0, 100] steps"),
+    ("[parameters]", "[parameters]\nkvs = {normal = [1.0]}", "normal takes [mean, std]"),
+    ("[parameters]", "[grid]\nkl = 3\n[parameters]", "[grid].kl must be a non-empty list"),
+]
+
+
+@pytest.mark.parametrize("old, new, message", BAD_FILES)
+def test_bad_campaign_files_say_what_is_wrong(tmp_path, built, old, new, message):
+    good = SMALL.format(runs=5)
+    text = good.replace(old, new, 1)
+    assert text != good
+    with pytest.raises(cmp.CampaignError) as e:
+        cmp.load_campaign(_write(tmp_path, text))
+    assert message in str(e.value) and "\n" not in str(e.value), str(e.value)
+
+
+def test_the_command_line_prints_one_line_and_no_traceback(tmp_path, built):
+    bad = _write(tmp_path, SMALL.format(runs=5).replace("runs = 5", "runs = -1"))
+    result = subprocess.run([sys.executable, "-m", "codegen.cli", "campaign", str(bad)], capture_output=True,
+                            text=True, cwd=REPO_ROOT, timeout=120)
+    assert result.returncode == 1
+    assert result.stderr.strip().splitlines() == [result.stderr.strip()], result.stderr
+    assert "runs must be an integer in [1, 1000000], got -1" in result.stderr and "Traceback" not in result.stderr
+    result = subprocess.run([sys.executable, "-m", "codegen.cli", "campaign", str(tmp_path / "missing.toml")],
+                            capture_output=True, text=True, cwd=REPO_ROOT, timeout=120)
+    assert result.returncode == 1 and "campaign file not found" in result.stderr and "Traceback" not in result.stderr
+
+
+def test_singularity_map_equals_the_measures_posture_by_posture(client):
+    from codegen.emit.compiled import load_compiled
+    from codegen.sim.singmap import MEASURES, postures, singularity_map
+
+    require_built(BUILD_DIR / "planar3" / "libplanar3.so", "make runtime")
+    result = singularity_map("planar3", client, samples=12, batch=25, progress=False)
+    f = load_compiled("planar3")["measures"]
+    _, q = postures(result["model"], 12)
+    for i in range(0, len(q), 7):
+        out = f(q_all=q[i])
+        for name in MEASURES:
+            assert result[name].ravel()[i] == float(out[name]), (name, i)
+    # the map crosses the singularity: det A takes both signs on the grid
+    assert (result["detA"] > 0).any() and (result["detA"] < 0).any()
