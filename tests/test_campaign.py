@@ -20,7 +20,7 @@ from codegen.sim import campaign as cmp
 from codegen.sim.engine import dask_client, run_tasks
 from codegen.sim.simulate import run_scenario
 
-from helpers import require_built
+from helpers import NumericReference, require_built
 
 #: What a run's wall time is: the only metric that may differ between two runs of the same file.
 TIMED = ("wall_time",)
@@ -80,14 +80,26 @@ def test_campaign_equals_the_runs_one_by_one(client, tmp_path):
     campaign = cmp.load_campaign(_write(tmp_path, SMALL.format(runs=5)))
     frame, summary = cmp.run_campaign(campaign, client, out_dir=tmp_path / "out", progress=False)
     assert len(frame) == 10 and frame["run"].is_unique and (frame["status"] == "ok").all()
+    alone = {}
     for _, row in frame.iterrows():
-        _same_metrics(row, _one_by_one(campaign, row, tmp_path / "single"))
+        alone[row["run"]] = _one_by_one(campaign, row, tmp_path / "single")
+        _same_metrics(row, alone[row["run"]])
+    # the summary from the runs done alone: success is completed with a final tip error under 1 mm
+    for ref, s in summary["scenarios"].items():
+        mine = [alone[r] for r in frame[frame["scenario"] == ref]["run"]]
+        ok = [m["status"] == "completed" and m["final_tip_error"] < 1e-3 for m in mine]
+        assert s["runs"] == len(mine) == 5 and s["failed"] == 0
+        assert s["completed"] == sum(m["status"] == "completed" for m in mine)
+        assert s["successes"] == sum(ok) and s["success_rate"] == pytest.approx(sum(ok) / len(mine))
+        assert s["p95_peak_deflection"] == pytest.approx(np.percentile([max(m["max_base_deflection"]) for m in mine], 95))
+        assert s["p95_max_tip_error"] == pytest.approx(np.percentile([m["max_tip_error"] for m in mine], 95))
     # written whole, and read back as written
     loaded, on_disk = cmp.load_results(tmp_path / "out" / "campaigns" / "small")
     assert on_disk["scenarios"] == summary["scenarios"] and list(loaded["run"]) == list(frame["run"])
-    rates = {ref: s["success_rate"] for ref, s in summary["scenarios"].items()}
-    for ref, rate in rates.items():
-        assert rate == pytest.approx(frame[frame["scenario"] == ref]["success"].mean())
+    # the draws within their distributions
+    assert all(0.9 <= x <= 1.1 for v in frame["p.plant_mass_scale"] for x in v)
+    assert all(0.8 <= x <= 1.2 for v in frame["p.plant_stiffness_scale"] for x in v)
+    assert set(frame["p.sensor_base_delay"]) <= {0, 1, 2}
     # the draws are common to the laws: the same plant for both scenarios of a draw
     for draw, rows in frame.groupby("draw"):
         assert len({tuple(r) for r in rows["p.plant_mass_scale"]}) == 1
@@ -193,17 +205,32 @@ def test_the_command_line_prints_one_line_and_no_traceback(tmp_path, built):
     assert result.returncode == 1 and "campaign file not found" in result.stderr and "Traceback" not in result.stderr
 
 
-def test_singularity_map_equals_the_measures_posture_by_posture(client):
-    from codegen.emit.compiled import load_compiled
-    from codegen.sim.singmap import MEASURES, postures, singularity_map
+def test_singularity_map_equals_numeric_pinocchio_posture_by_posture(client):
+    """The map's batches (the generated measures on the engine) against det A, its row-normalised
+    form and the reaction margin computed from A assembled with numeric Pinocchio."""
+    from codegen.sim.singmap import postures, singularity_map
 
     require_built(BUILD_DIR / "planar3" / "libplanar3.so", "make runtime")
     result = singularity_map("planar3", client, samples=12, batch=25, progress=False)
-    f = load_compiled("planar3")["measures"]
-    _, q = postures(result["model"], 12)
+    model = result["model"]
+    numeric = NumericReference(model)
+    _, q = postures(model, 12)
+    assert result["detA"].shape == (12, 12)
+    checked = 0
     for i in range(0, len(q), 7):
-        out = f(q_all=q[i])
-        for name in MEASURES:
-            assert result[name].ravel()[i] == float(out[name]), (name, i)
+        A = numeric.A(q[i])
+        det = np.linalg.det(A)
+        Je, Hbm = A[:model.m], A[model.m:]
+        if np.linalg.svd(Je, compute_uv=False)[-1] < 1e-6:  # the arm folded (the grid's corner): the
+            continue                                         # projector is rounding on both sides
+        checked += 1
+        P = np.eye(model.n) - np.linalg.pinv(Je) @ Je
+        margin = model.k / (np.linalg.norm(Hbm) * np.linalg.norm(np.linalg.pinv(Hbm @ P)))
+        scale = np.abs(result["detA"]).max()
+        assert abs(result["detA"].ravel()[i] - det) <= 1e-9 * scale, i
+        assert result["hadamard"].ravel()[i] == pytest.approx(det / np.prod(np.linalg.norm(A, axis=1)),
+                                                              rel=1e-8, abs=1e-12), i
+        assert result["margin"].ravel()[i] == pytest.approx(margin, rel=1e-8), i
+    assert checked >= 15
     # the map crosses the singularity: det A takes both signs on the grid
     assert (result["detA"] > 0).any() and (result["detA"] < 0).any()

@@ -340,14 +340,15 @@ def _p95(values):
 
 
 def summarise(campaign, frame):
-    """Per scenario: runs, failed runs (the engine's), successes (completed, final tip error under
-    1 mm) and their rate, the 95th percentiles of the peak base deflection and of the largest tip
-    error over the runs that ran."""
+    """Per scenario: runs, failed runs (the engine's), runs that completed their motion, successes
+    (completed, final tip error under 1 mm) and their rate, breakdowns, the 95th percentiles of
+    the peak base deflection and of the largest tip error over the runs that ran."""
     per = {}
     for scenario in campaign.scenarios:
         rows = frame[frame["scenario"] == scenario.ref]
         ran = rows[rows["status"] == "ok"]
         per[scenario.ref] = {"runs": int(len(rows)), "failed": int((rows["status"] == "failed").sum()),
+                             "completed": int((ran["outcome"] == "completed").sum()),
                              "successes": int(ran["success"].sum()),
                              "success_rate": float(ran["success"].mean()) if len(ran) else None,
                              "breakdowns": int((ran["outcome"] == "breakdown").sum()),
@@ -378,10 +379,11 @@ def load_results(folder):
 def format_summary(summary):
     """The summary as a plain-text table."""
     lines = [f"campaign {summary['campaign']} ({summary['model']}, {summary['runs']} runs, seed {summary['seed']})",
-             f"  {'scenario':28s} {'runs':>5s} {'failed':>6s} {'success':>8s} {'p95 defl.':>10s} {'p95 tip err':>11s}"]
+             f"  {'scenario':28s} {'runs':>5s} {'failed':>6s} {'completed':>9s} {'success':>8s} {'p95 defl.':>10s} "
+             f"{'p95 tip err':>11s}"]
     for ref, s in summary["scenarios"].items():
         rate = "-" if s["success_rate"] is None else f"{100 * s['success_rate']:.1f} %"
-        lines.append(f"  {ref:28s} {s['runs']:5d} {s['failed']:6d} {rate:>8s} "
+        lines.append(f"  {ref:28s} {s['runs']:5d} {s['failed']:6d} {s['completed']:9d} {rate:>8s} "
                      f"{_g(s['p95_peak_deflection']):>10s} {_g(s['p95_max_tip_error']):>11s}")
     return "\n".join(lines)
 

@@ -84,12 +84,16 @@ def write_map(result, out_dir=OUT_DIR):
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.6), constrained_layout=True)
     _, index = map_joints(model)
     start = np.degrees(model.q_rest[index])
-    panels = (("hadamard", "det A / prod |rows of A| (sign: side of the singularity)", "RdBu", (-1, 1)),
-              ("margin", "reaction margin k / (|H_bm|_F |(H_bm P_Je)^+|_F)", "viridis", (0, None)))
-    for ax, (name, title, cmap, (lo, hi)) in zip(axes, panels):
+    panels = (("hadamard", "det A / prod |rows of A| (sign: side of the singularity)", "RdBu"),
+              ("margin", "reaction margin k / (|H_bm|_F |(H_bm P_Je)^+|_F)", "viridis"))
+    for ax, (name, title, cmap) in zip(axes, panels):
         values = result[name]
-        hi = hi if hi is not None else float(np.nanmax(values))
-        mesh = ax.pcolormesh(axis, axis, values.T, cmap=cmap, vmin=lo, vmax=hi, shading="nearest")
+        # the colour range from the values (the normalised det A is far below 1 on a long arm):
+        # symmetric about 0 for the signed measure, from 0 for the margin
+        hi = float(np.nanpercentile(np.abs(values), 99)) or 1.0
+        lo = -hi if name == "hadamard" else 0.0
+        mesh = ax.pcolormesh(axis, axis, values.T, cmap=cmap, vmin=lo, vmax=hi, shading="nearest",
+                             rasterized=True)
         ax.contour(axis, axis, result["detA"].T, levels=[0.0], colors="k", linewidths=0.8)
         ax.plot(*start, "w*", ms=12, mec="k")
         ax.set(xlabel=f"{result['joints'][0]} (deg)", ylabel=f"{result['joints'][1]} (deg)", title=title)
