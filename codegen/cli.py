@@ -129,8 +129,11 @@ def _cmd_singularity_map(args):
     from .sim.engine import dask_client
     from .sim.singmap import singularity_map, write_map
 
+    from .model import load_model
+
+    models = [load_model(name).name for name in args.models]  # every model checked before the cluster starts
     with dask_client(args.scheduler, args.workers) as client:
-        for model in args.models:
+        for model in models:
             result = singularity_map(model, client, samples=args.samples, batch=args.batch)
             for path in write_map(result, args.out):
                 print(f"{model}: {relative(path)}")
