@@ -126,7 +126,7 @@ sweep: runtime
 
 # The shipped robustness campaigns (models/<model>/campaigns/*.toml: every law on plants drawn around
 # the model, sensors on) and the singularity maps, on a local Dask cluster; docs/campaigns.md.
-# Not part of test (about half an hour on 2 cores).
+# Not part of test (about 12 minutes on 2 cores).
 CAMPAIGN_FILES := $(sort $(wildcard models/*/campaigns/*.toml))
 campaigns: runtime
 	$(FBM) campaign $(CAMPAIGN_FILES)

@@ -96,6 +96,13 @@ def test_campaign_equals_the_runs_one_by_one(client, tmp_path):
     # written whole, and read back as written
     loaded, on_disk = cmp.load_results(tmp_path / "out" / "campaigns" / "small")
     assert on_disk["scenarios"] == summary["scenarios"] and list(loaded["run"]) == list(frame["run"])
+    # the report's table says the same, and its figure is written
+    from codegen.paper.campaigns import write_campaign_report
+
+    page = write_campaign_report(tmp_path / "out").read_text()
+    for ref, s in summary["scenarios"].items():
+        assert f"<td>{ref}</td><td>5</td><td>0</td><td>{s['completed']}</td><td>{100 * s['success_rate']:.1f} %</td>" in page
+    assert (tmp_path / "out" / "campaigns" / "figures" / "small.png").is_file()
     # the draws within their distributions
     assert all(0.9 <= x <= 1.1 for v in frame["p.plant_mass_scale"] for x in v)
     assert all(0.8 <= x <= 1.2 for v in frame["p.plant_stiffness_scale"] for x in v)

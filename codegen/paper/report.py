@@ -190,6 +190,9 @@ def write_report(out_dir=OUT_DIR, analysis=None):
         link = Path(analysis).resolve().relative_to(out_dir.resolve()).as_posix()
         parts.append(f"<h2>Stability analysis</h2><p>Linearised closed loop along the runs, switching "
                      f"LMI: <a href='{link}'>{link}</a></p>")
+    if (out_dir / "campaigns" / "report.html").is_file():
+        parts.append("<h2>Robustness campaigns</h2><p>Model error, sensor noise and delay, Monte Carlo over "
+                     "every law (docs/campaigns.md): <a href='campaigns/report.html'>campaigns/report.html</a></p>")
     parts.append(f"<p>Logs: {', '.join(relative(out_dir / (r + '.csv')) for r in SCENARIOS)}.</p></body></html>")
     path = out_dir / "report.html"
     path.write_text("\n".join(parts) + "\n")
