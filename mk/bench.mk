@@ -34,13 +34,19 @@ BENCH_LIBS = $(shell $(PY) bench/flags.py libs)
 BENCH_REPEATS ?= 51
 BENCH_EXES := $(foreach m,$(MODELS),$(BENCH_DIR)/$(m)/harness_shipped $(BENCH_DIR)/$(m)/harness_tuned)
 
-.PHONY: bench bench-build
+.PHONY: bench bench-build bench-campaign
 
 bench-build: $(BENCH_EXES)
 
-bench: bench-build
+# bench/run.py writes docs/performance.md whole; bench/campaign.py then replaces its own section
+# ("Campaign throughput": SIL runs bare against the campaign engine on one and two local workers).
+bench: bench-build runtime
 	$(PY) bench/run.py --models $(MODELS) --repeats $(BENCH_REPEATS) \
 		--shipped-cflags "$(CC) $(GEN_CFLAGS)" --tuned-cflags "$(notdir $(BENCH_GEN_CC)) $(BENCH_GEN_CFLAGS)"
+	$(PY) bench/campaign.py
+
+bench-campaign: runtime
+	$(PY) bench/campaign.py
 
 # MuJoCo's C library and headers come in the mujoco-core wheel (PyPI); without it the bench runs
 # and writes speedup_vs_mujoco_rk4 = null with the reason.
