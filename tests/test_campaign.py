@@ -241,3 +241,22 @@ def test_singularity_map_equals_numeric_pinocchio_posture_by_posture(client):
     assert checked >= 15
     # the map crosses the singularity: det A takes both signs on the grid
     assert (result["detA"] > 0).any() and (result["detA"] < 0).any()
+
+
+def test_write_file_replaces_a_file_whole_or_not_at_all(tmp_path):
+    from codegen.emit.atomic import write_file
+
+    path = tmp_path / "sub" / "result.json"
+    write_file(path, lambda tmp: open(tmp, "w").write("first\n"))
+    assert path.read_text() == "first\n"
+    umask = os.umask(0)
+    os.umask(umask)
+    assert path.stat().st_mode & 0o777 == 0o666 & ~umask
+
+    def half_then_fail(tmp):
+        open(tmp, "w").write("half")
+        raise RuntimeError("the writer failed")
+
+    with pytest.raises(RuntimeError, match="the writer failed"):
+        write_file(path, half_then_fail)
+    assert path.read_text() == "first\n" and sorted(p.name for p in path.parent.iterdir()) == ["result.json"]
