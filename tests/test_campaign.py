@@ -10,6 +10,7 @@ import signal
 import subprocess
 import sys
 import textwrap
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -260,3 +261,38 @@ def test_write_file_replaces_a_file_whole_or_not_at_all(tmp_path):
     with pytest.raises(RuntimeError, match="the writer failed"):
         write_file(path, half_then_fail)
     assert path.read_text() == "first\n" and sorted(p.name for p in path.parent.iterdir()) == ["result.json"]
+
+
+def test_an_existing_cluster_started_as_docs_campaigns_says_gives_the_same_runs(built, client, tmp_path):
+    """`dask scheduler` and `dask worker` (docs/campaigns.md, "On several machines"), reached with
+    --scheduler: the same file gives the same runs as on the local cluster."""
+    import socket
+    import time
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    address = f"tcp://127.0.0.1:{port}"
+    dask = str(Path(sys.executable).with_name("dask"))
+    env = dict(os.environ, DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES="1")
+    quiet = dict(stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=REPO_ROOT, env=env)
+    scheduler = subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"], **quiet)
+    worker = subprocess.Popen([dask, "worker", address, "--nworkers", "1", "--nthreads", "1", "--no-dashboard"], **quiet)
+    try:
+        campaign = cmp.load_campaign(_write(tmp_path, SMALL.format(runs=2)))
+        with dask_client(scheduler=address) as remote:
+            deadline = time.monotonic() + 60
+            while not remote.scheduler_info()["workers"] and time.monotonic() < deadline:
+                time.sleep(0.2)
+            assert remote.run_on_scheduler(lambda dask_scheduler: dask_scheduler.allowed_failures) == 1
+            there, _ = cmp.run_campaign(campaign, remote, out_dir=tmp_path / "remote", progress=False)
+    finally:
+        for process in (worker, scheduler):
+            process.terminate()
+            process.wait(timeout=30)
+    here, _ = cmp.run_campaign(campaign, client, out_dir=tmp_path / "local", progress=False)
+    assert (there["status"] == "ok").all() and list(there["run"]) == list(here["run"])
+    for (_, a), (_, b) in zip(there.iterrows(), here.iterrows()):
+        for key in a.index:
+            if key not in TIMED:
+                assert np.array_equal(np.asarray(a[key]), np.asarray(b[key])), (a["run"], key)
