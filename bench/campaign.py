@@ -34,7 +34,7 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
-from codegen.emit.atomic import write_file  # noqa: E402
+from codegen.emit.atomic import write_text  # noqa: E402
 from codegen.sim import campaign as cmp  # noqa: E402
 from codegen.sim.engine import dask_client, run_tasks  # noqa: E402
 
@@ -140,7 +140,7 @@ def write_doc(doc, section):
         text = head.rstrip("\n") + "\n\n" + section + tail.lstrip("\n")
     else:
         text = text.rstrip("\n") + "\n\n" + section
-    write_file(doc, lambda tmp: Path(tmp).write_text(text))
+    write_text(doc, text)
 
 
 def main(argv=None):
@@ -164,7 +164,8 @@ def main(argv=None):
                   f"{c['best_speedup_2']:.2f} (bare {c['best_bare_speedup_2']:.2f})", flush=True)
     result = {"repeats": args.repeats, "load_before": load_before, "load_after": [round(x, 2) for x in os.getloadavg()],
               "cluster_start": cluster_start, "cases": cases}
-    write_file(args.json, lambda tmp: Path(tmp).write_text(json.dumps(result, indent=1) + "\n"))
+    args.json.parent.mkdir(parents=True, exist_ok=True)
+    write_text(args.json, json.dumps(result, indent=1) + "\n")
     write_doc(args.doc, render(result))
     print(f"written: {args.json}, {args.doc}")
 

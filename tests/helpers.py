@@ -16,6 +16,8 @@ from codegen.contract import input_layout, pack_gains, plant_nominal, plant_slic
 SHIPPED_MODELS = ["planar3", "jemrms_sfa"]
 #: Every model the generic tests run on: the shipped ones and a fixture kept outside models/.
 ALL_MODELS = SHIPPED_MODELS + [fixture_models.NAME]
+#: Copies of planar3 with each other generation-time choice (fixture_models.PLANAR3_VARIANTS).
+OPTION_MODELS = list(fixture_models.PLANAR3_VARIANTS)
 N_STATES = 128
 
 
@@ -33,6 +35,16 @@ def require_built(path, command, newer_than=()):
     if os.environ.get("FBM_REQUIRE_BUILDS"):
         pytest.fail(reason)
     pytest.skip(reason)
+
+
+def model_named(name, request):
+    """The validated model ``name``: shipped, or one the suite builds outside models/ (the
+    ``build_outside`` fixture)."""
+    from codegen.model import load_model
+
+    if name in fixture_models.OUTSIDE:
+        return load_model(request.getfixturevalue("build_outside")(name)[0])
+    return load_model(name)
 
 
 def assert_rel(actual, expected, tol, what=""):
@@ -105,6 +117,20 @@ def random_plants(model, count, seed=0):
     return out
 
 
+def nullspace_condition(reference, q):
+    """Condition number of ``H_bm P_Je H_bm^T``, what the VS law inverts (k x k): it grows without
+    bound at the dynamic singularity and amplifies rounding in every implementation alike, so VS
+    is compared with its reference where it is below 1e5. ``reference``: a
+    :class:`codegen.reference.controller.ReferenceController`."""
+    model, k = reference.model, reference.model.k
+    M = reference._mass(q)
+    J_w, _, R_b, _, _ = reference._kinematics(q, np.zeros(model.nv))
+    J = np.vstack([R_b.T @ J_w[:3, k:], R_b.T @ J_w[3:, k:]])[list(model.task_rows)]
+    H = M[:k, k:]
+    P = np.eye(model.n) - np.linalg.pinv(J) @ J
+    return np.linalg.cond(H @ P @ H.T)
+
+
 class NumericReference:
     """The same quantities computed with numeric Pinocchio, independently of the generator."""
 
@@ -175,3 +201,42 @@ class NumericReference:
         pin.framesForwardKinematics(self.pm, self.data, q)
         b, e = self.data.oMf[self.base], self.data.oMf[self.ee]
         return b.rotation.T @ (e.translation - b.translation)
+
+
+#: ``fbm`` in a fresh process, with some of ``codegen.paths``'s folders replaced first
+#: (``NAME=PATH`` arguments before ``--``): a command run as a user runs it, on copies.
+_FBM = """
+import sys
+from pathlib import Path
+import codegen.paths as paths
+split = sys.argv.index("--")
+for name, value in (a.split("=", 1) for a in sys.argv[1:split]):
+    setattr(paths, name, Path(value))
+from codegen.cli import main
+sys.exit(main(sys.argv[split + 1:]))
+"""
+
+
+def fbm_command(args, **folders):
+    """The command line of ``fbm ARGS`` in a fresh Python, with ``codegen.paths`` folders
+    replaced (``MODELS_DIR=...``, ``GENERATED_DIR=...``)."""
+    import sys
+
+    return [sys.executable, "-c", _FBM, *(f"{k}={v}" for k, v in folders.items()), "--", *map(str, args)]
+
+
+def linked_model(folder, name="planar3"):
+    """A model folder ``folder/<name>`` whose model file and URDF are links to the shipped ones
+    (so its input hash is theirs: the built executable accepts it) and whose ``scenarios/`` is
+    a copy, free to change. Returns the folder."""
+    from codegen.paths import MODELS_DIR
+
+    shipped = MODELS_DIR / name
+    target = Path(folder) / name
+    (target / "scenarios").mkdir(parents=True)
+    for path in shipped.iterdir():
+        if path.is_file():
+            (target / path.name).symlink_to(path)
+    for path in (shipped / "scenarios").glob("*.toml"):
+        (target / "scenarios" / path.name).write_bytes(path.read_bytes())
+    return target

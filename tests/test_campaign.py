@@ -35,6 +35,7 @@ runs = {runs}
 [parameters]
 duration = {{value = 1.0}}
 rest = {{value = 0.2}}
+t_in = {{value = 0.5}}
 plant_mass_scale = {{uniform = [0.9, 1.1]}}
 plant_stiffness_scale = {{uniform = [0.8, 1.2]}}
 sensor_base_noise = {{value = 1e-6}}
@@ -163,7 +164,7 @@ def test_a_failing_run_is_retried_then_recorded_as_failed(client, tmp_path):
     rows = [row for chunk in run_tasks(client, cmp.run_chunk, [specs], cmp._chunk_failed, progress=False)
             for row in chunk]
     assert [(r["status"], r["attempts"]) for r in rows] == [("ok", 1), ("failed", 2)]
-    assert "dt must be in (0, 0.1] s" in rows[1]["error"] and rows[1]["success"] is False
+    assert "dt must be in [1e-6, 0.1] s" in rows[1]["error"] and rows[1]["success"] is False
 
 
 def test_chunks_keep_every_run_once_and_in_order():
@@ -247,15 +248,15 @@ def test_singularity_map_equals_numeric_pinocchio_posture_by_posture(client):
 def test_write_file_replaces_a_file_whole_or_not_at_all(tmp_path):
     from codegen.emit.atomic import write_file
 
-    path = tmp_path / "sub" / "result.json"
-    write_file(path, lambda tmp: open(tmp, "w").write("first\n"))
+    path = tmp_path / "result.json"
+    write_file(path, lambda f: f.write("first\n"))
     assert path.read_text() == "first\n"
     umask = os.umask(0)
     os.umask(umask)
     assert path.stat().st_mode & 0o777 == 0o666 & ~umask
 
-    def half_then_fail(tmp):
-        open(tmp, "w").write("half")
+    def half_then_fail(f):
+        f.write("half")
         raise RuntimeError("the writer failed")
 
     with pytest.raises(RuntimeError, match="the writer failed"):

@@ -107,7 +107,7 @@ def _still(name, **sensors):
 def test_the_input_guard_refuses_noisy_samples_at_the_gaussian_rate(planar3, tmp_path, quantum, guard, expected):
     sigma = 1e-4
     s = _still("guard", sensor_seed=99, sensor_base_noise=sigma, sensor_base_quantum=quantum * sigma,
-               max_deflection=guard * sigma)
+               max_deflection=guard * sigma, plant_max_deflection=guard * sigma)  # guard >= plant bound
     m = run_scenario(s, out_dir=tmp_path, progress=False)
     n = m["steps"]
     rate = m["input_faults"] / n

@@ -7,8 +7,9 @@ import json
 from pathlib import Path
 
 from ..contract import MODES
-from .along_run import format_growth
+from ..emit.atomic import write_text
 from ..paths import OUT_DIR
+from .along_run import format_growth
 
 def _fmt(x, spec=".3g"):
     if x is None:
@@ -118,5 +119,5 @@ def write_index(results, out_dir=OUT_DIR):
     body += [_scenario_html(r) for r in seen.values()]
     body.append("</body></html>")
     path = folder / "analysis.html"
-    path.write_text("\n".join(body) + "\n")
+    write_text(path, "\n".join(body) + "\n")
     return path

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..contract import PLANT_NOMINAL
-from ..emit.atomic import write_file
+from ..emit.atomic import write_text
 from ..paths import OUT_DIR
 from . import figures
 
@@ -124,6 +124,6 @@ def write_campaign_report(out_dir=OUT_DIR):
                   for m in maps]
     parts.append("</body></html>")
     path = root / "report.html"
-    write_file(path, lambda tmp: Path(tmp).write_text("\n".join(parts) + "\n"))
+    write_text(path, "\n".join(parts) + "\n")
     return path
 

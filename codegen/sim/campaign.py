@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..emit.atomic import write_file
+from ..emit.atomic import write_file, write_text
 from ..errors import ModelError
 from ..paths import OUT_DIR, relative
 from ..scenario import load_scenario, render_params
@@ -222,6 +222,7 @@ def run_specs(campaign, out_dir=OUT_DIR):
     parameter file the worker runs."""
     from ..emit.compiled import load_manifest
 
+    check_build_once(campaign.model)
     digest = load_manifest(campaign.model.name)["code_digest"]
     logs = results_dir(campaign, out_dir) / "logs" if campaign.log_every else None
     specs = []
@@ -235,12 +236,29 @@ def run_specs(campaign, out_dir=OUT_DIR):
     return specs
 
 
+#: The models whose SIL build this process has checked (:func:`check_build_once`).
+_CHECKED = set()
+
+
+def check_build_once(model):
+    """Refuse a SIL executable that is missing or stale (:func:`codegen.sim.simulate.check_build`),
+    once per process and model: on the client before any run, and on each worker before its first."""
+    from .simulate import check_build, sil_executable
+
+    if model.name not in _CHECKED:
+        check_build(sil_executable(model.name), model)
+        _CHECKED.add(model.name)
+
+
 def execute_run(spec):
-    """Run one campaign run with the SIL (on a worker); its metrics. Raises on a failure, so the
-    engine retries it once and then records it as failed."""
-    from ..errors import BridgeError
+    """Run one campaign run with the SIL (on a worker); its metrics. Raises on a failure, which
+    :func:`run_chunk` tries once more and then records as failed."""
+    from ..errors import BuildError
+    from ..model import load_model
     from .simulate import run_sil
 
+    if spec["model"] not in _CHECKED:
+        check_build_once(load_model(spec["model"]))
     with tempfile.TemporaryDirectory(prefix="fbm-run-") as tmp:
         params_file = Path(tmp) / "run.params"
         params_file.write_text(spec["params_text"])
@@ -248,7 +266,7 @@ def execute_run(spec):
         prefix.parent.mkdir(parents=True, exist_ok=True)
         metrics = run_sil(spec["model"], params_file, prefix, label=spec["run"])
     if metrics["code_digest"] != spec["code_digest"]:
-        raise BridgeError(f"this worker's build of {spec['model']} has code digest {metrics['code_digest']}, "
+        raise BuildError(f"this worker's build of {spec['model']} has code digest {metrics['code_digest']}, "
                           f"the campaign's {spec['code_digest']}: rebuild it (`make runtime`)")
     return {key: metrics[key] for key in METRICS}
 
@@ -362,9 +380,9 @@ def summarise(campaign, frame):
 def write_results(campaign, frame, summary, out_dir=OUT_DIR):
     """``runs.parquet`` and ``summary.json`` under ``<out>/campaigns/<name>/``, each whole."""
     folder = results_dir(campaign, out_dir)
-    write_file(folder / "runs.parquet", lambda tmp: frame.to_parquet(tmp, index=False))
-    write_file(folder / "summary.json",
-                  lambda tmp: Path(tmp).write_text(json.dumps(summary, indent=1) + "\n"))
+    folder.mkdir(parents=True, exist_ok=True)
+    write_file(folder / "runs.parquet", lambda f: frame.to_parquet(f, index=False), mode="wb")
+    write_text(folder / "summary.json", json.dumps(summary, indent=1) + "\n")
     return folder
 
 

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..emit.atomic import write_file
+from ..emit.atomic import save_figure, write_file
 from ..model import load_model
 from ..paths import OUT_DIR
 from .engine import run_tasks
@@ -101,10 +101,10 @@ def write_map(result, out_dir=OUT_DIR):
     fig.suptitle(f"{model.name}: the dynamic singularity (black: det A = 0) over two joints, "
                  "the others at the start posture (star)")
     paths = [folder / f"{model.name}.png", folder / f"{model.name}.svg"]
-    write_file(paths[0], lambda tmp: fig.savefig(tmp, dpi=110))
-    write_file(paths[1], lambda tmp: fig.savefig(tmp))
+    save_figure(fig, paths[0], dpi=110)
+    save_figure(fig, paths[1])
     plt.close(fig)
     data = folder / f"{model.name}.npz"
-    write_file(data, lambda tmp: np.savez(tmp, axis=result["axis"], joints=np.array(result["joints"]),
-                                          **{name: result[name] for name in MEASURES}))
+    arrays = {"axis": result["axis"], "joints": np.array(result["joints"]), **{name: result[name] for name in MEASURES}}
+    write_file(data, lambda f: np.savez(f, **arrays), mode="wb")
     return paths + [data]
