@@ -1,6 +1,6 @@
 # `make bench`: the generated C against numeric Pinocchio, CasADi's virtual machine,
 # the Python reference and MuJoCo, per model; writes out/bench.json and docs/performance.md.
-# Included by the main Makefile; uses its MODELS, PY, VENV, SETUP_STAMP, CC, GEN_CFLAGS.
+# Included by the main Makefile; uses its PY, VENV, SETUP_STAMP, CC, GEN_CFLAGS.
 #
 # Per model two harness executables, identical but for the build of the generated C they link:
 #   build/bench/<model>/harness_shipped  build/<model>/lib<model>.a, as `make runtime` builds it
@@ -32,7 +32,9 @@ BENCH_CASADI_CFLAGS = $(shell $(PY) bench/flags.py casadi-cflags)
 BENCH_MUJOCO_CFLAGS = $(shell $(PY) bench/flags.py mujoco-cflags)
 BENCH_LIBS = $(shell $(PY) bench/flags.py libs)
 BENCH_REPEATS ?= 51
-BENCH_EXES := $(foreach m,$(MODELS),$(BENCH_DIR)/$(m)/harness_shipped $(BENCH_DIR)/$(m)/harness_tuned)
+# The paper's two models: bench/run.py holds their reference loops and speed-up thresholds.
+BENCH_MODELS := planar3 jemrms_sfa
+BENCH_EXES := $(foreach m,$(BENCH_MODELS),$(BENCH_DIR)/$(m)/harness_shipped $(BENCH_DIR)/$(m)/harness_tuned)
 
 .PHONY: bench bench-build bench-campaign
 
@@ -41,7 +43,7 @@ bench-build: $(BENCH_EXES)
 # bench/run.py writes docs/performance.md whole; bench/campaign.py then replaces its own section
 # ("Campaign throughput": SIL runs bare against the campaign engine on one and two local workers).
 bench: bench-build runtime
-	$(PY) bench/run.py --models $(MODELS) --repeats $(BENCH_REPEATS) \
+	$(PY) bench/run.py --models $(BENCH_MODELS) --repeats $(BENCH_REPEATS) \
 		--shipped-cflags "$(CC) $(GEN_CFLAGS)" --tuned-cflags "$(notdir $(BENCH_GEN_CC)) $(BENCH_GEN_CFLAGS)"
 	$(PY) bench/campaign.py
 
@@ -91,4 +93,4 @@ $(BENCH_DIR)/$(1)/harness_tuned: $(BENCH_DIR)/$(1)/harness.o $(BENCH_DIR)/$(1)/b
 		$(BENCH_DIR)/mujoco_rk4.o build/$(1)/libfbm_ctl.a $(BENCH_DIR)/$(1)/tuned/lib$(1).a
 	$(CXX) $$^ -o $$@ $$(BENCH_LIBS)
 endef
-$(foreach m,$(MODELS),$(eval $(call bench_model_rules,$(m))))
+$(foreach m,$(BENCH_MODELS),$(eval $(call bench_model_rules,$(m))))

@@ -3,12 +3,17 @@ shipped scenario (helpers that are not fixtures: tests/helpers.py)."""
 
 from __future__ import annotations
 
+import os
+import subprocess
+from types import SimpleNamespace
+
 import pytest
 
 import fixture_models
 from codegen.emit.compiled import load_compiled
 from codegen.emit.derived import derived_functions
 from codegen.emit.generate import generate
+from codegen.model import load_model
 from codegen.paths import REPO_ROOT, generated_dir
 from helpers import ALL_MODELS, SHIPPED_MODELS, NumericReference, model_named, require_built
 
@@ -66,6 +71,41 @@ def fixture_build(build_outside):
     return build_outside(fixture_models.NAME)
 
 
+def make(*targets, **variables):
+    """Run the project's Makefile as a user would (outside any make running this test)."""
+    env = {k: v for k, v in os.environ.items() if k not in ("MAKEFLAGS", "MFLAGS", "MAKELEVEL")}
+    command = ["make", "-C", str(REPO_ROOT), "--no-print-directory",
+               *(f"{key}={value}" for key, value in variables.items()), *map(str, targets)]
+    result = subprocess.run(command, capture_output=True, text=True, env=env, timeout=900)
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+    return result.stdout
+
+
+@pytest.fixture(scope="session")
+def vendor(tmp_path_factory):
+    """The own-robot walk in a temporary folder, as a user runs it: ``fbm new-model`` on the
+    vendor-style URDF of fixture_models, make (generate, build), one SIL run of the first scenario."""
+    from codegen.cli import main
+    from codegen.sim.simulate import run_scenario
+
+    root = tmp_path_factory.mktemp("own_robot")
+    name = fixture_models.VENDOR_NAME
+    urdf = fixture_models.write_vendor_urdf(root / "vendor")
+    assert main(["new-model", name, "--urdf", str(urdf), "--into", str(root / "models")]) == 0
+    folder = root / "models" / name
+    build, generated = root / "build" / name, root / "generated" / name
+    make(build / "fbm_sil", build / f"lib{name}.so", MODEL_DIRS=folder, GEN_DIR=root / "generated",
+         BUILD_DIR=root / "build")
+    scenario = folder / "scenarios" / "first.toml"
+    metrics = run_scenario(scenario, out_dir=root / "out", progress=False, executable=build / "fbm_sil",
+                           generated=generated)
+    model = load_model(folder)
+    reference = fixture_models.pinocchio_reference(urdf, ("x", "y"), dict(model.locked), model.gravity)
+    return SimpleNamespace(root=root, urdf=urdf, folder=folder, generated=generated, build=build,
+                           scenario=scenario, metrics=metrics, model=model, reference=reference,
+                           compiled=load_compiled(name, generated, build / f"lib{name}.so"))
+
+
 @pytest.fixture(scope="session", params=ALL_MODELS)
 def model(request):
     return model_named(request.param, request)
@@ -92,6 +132,11 @@ def generated_files(model, request):
     """(folder of the generated C, built shared library) of the model under test."""
     if model.name in fixture_models.OUTSIDE:
         return request.getfixturevalue("build_outside")(model.name)[1:]
+    if model.name == fixture_models.NAME:
+        return request.getfixturevalue("fixture_build")[1:]
+    if model.name == fixture_models.VENDOR_NAME:
+        vendor = request.getfixturevalue("vendor")
+        return vendor.generated, vendor.build / f"lib{model.name}.so"
     return generated_dir(model.name), REPO_ROOT / "build" / model.name / f"lib{model.name}.so"
 
 

@@ -12,10 +12,14 @@ import pytest
 
 import fixture_models
 from codegen.contract import input_layout, pack_gains, plant_nominal, plant_slices
+from codegen.paths import discover_models
 
-SHIPPED_MODELS = ["planar3", "jemrms_sfa"]
-#: Every model the generic tests run on: the shipped ones and a fixture kept outside models/.
-ALL_MODELS = SHIPPED_MODELS + [fixture_models.NAME]
+#: Every model under models/ (each folder with a model.toml).
+SHIPPED_MODELS = discover_models()
+#: Every model the generic tests run on: the shipped ones and two kept outside models/, the 4R
+#: arm on an x-y base and the vendor-style URDF taken through `fbm new-model` (a mount, a locked
+#: gripper, a continuous joint; more null-space directions than flexible coordinates).
+ALL_MODELS = SHIPPED_MODELS + [fixture_models.NAME, fixture_models.VENDOR_NAME]
 #: Copies of planar3 with each other generation-time choice (fixture_models.PLANAR3_VARIANTS).
 OPTION_MODELS = list(fixture_models.PLANAR3_VARIANTS)
 N_STATES = 128
@@ -39,11 +43,13 @@ def require_built(path, command, newer_than=()):
 
 def model_named(name, request):
     """The validated model ``name``: shipped, or one the suite builds outside models/ (the
-    ``build_outside`` fixture)."""
+    ``build_outside`` and ``vendor`` fixtures)."""
     from codegen.model import load_model
 
     if name in fixture_models.OUTSIDE:
         return load_model(request.getfixturevalue("build_outside")(name)[0])
+    if name == fixture_models.VENDOR_NAME:
+        return request.getfixturevalue("vendor").model
     return load_model(name)
 
 

@@ -6,12 +6,13 @@ import json
 import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 from ..emit.atomic import write_text
 from ..errors import BuildError
 from ..paths import BUILD_DIR, OUT_DIR, relative
-from ..scenario import load_scenario, render_params
+from ..scenario import Scenario, load_scenario, render_params
 
 #: Seconds the SIL is given to remove its partial logs after being asked to stop.
 STOP_TIMEOUT = 10.0
@@ -36,8 +37,9 @@ def describe(exe):
     return info
 
 
-def check_build(exe, model):
-    """Refuse an executable that is missing or was built from other inputs than ``model`` has now.
+def check_build(exe, model, generated=None):
+    """Refuse an executable that is missing or was built from other inputs than ``model`` has now
+    (its generated code in ``generated``, by default ``generated/<model>/``).
 
     Raises
     ------
@@ -58,17 +60,13 @@ def check_build(exe, model):
         raise BuildError(f"{relative(exe)} was built before the last change of {relative(model.model_file)}, "
                          f"{model.urdf.name} or the tools (its input hash differs): run `make runtime`")
     try:
-        code = load_manifest(model.name)["code_digest"]
+        code = load_manifest(model.name, generated)["code_digest"]
     except (FileNotFoundError, KeyError, ValueError):
         code = None
     if info["code_digest"] != code:
-        raise BuildError(f"{relative(exe)} was built from other generated code than generated/{model.name}/ "
+        where = relative(generated) if generated else f"generated/{model.name}"
+        raise BuildError(f"{relative(exe)} was built from other generated code than {where}/ "
                          "holds now: run `make runtime`")
-
-
-def _progress_bar(fraction, width=40):
-    filled = int(round(fraction * width))
-    return f"\r  [{'#' * filled}{'.' * (width - filled)}] {100 * fraction:5.1f} %"
 
 
 def _log_files(prefix):
@@ -88,41 +86,91 @@ def _stop(proc, prefix):
         log.with_name(log.name + ".partial").unlink(missing_ok=True)
 
 
-def _run_sil(argv, prefix, progress):
-    """Run the SIL, drawing its progress; (exit status, standard error). Interrupted (Ctrl-C,
-    SIGTERM), it stops the SIL and leaves no partial log."""
+def _run_sil(argv, prefix, shown):
+    """Run the SIL, showing its progress on ``shown`` (a :class:`Progress`); (exit status,
+    standard error). Interrupted (Ctrl-C, SIGTERM), it stops the SIL and leaves no partial log."""
     proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    drawn = False
     try:
         for line in proc.stdout:
-            if line.startswith("progress ") and progress:
-                sys.stderr.write(_progress_bar(float(line.split()[1])))
-                sys.stderr.flush()
-                drawn = True
+            if line.startswith("progress "):
+                shown.update(float(line.split()[1]))
         stderr = proc.stderr.read()
         proc.wait()
     except BaseException:
         _stop(proc, prefix)
+        shown.stop()
         raise
-    finally:
-        if drawn:
-            sys.stderr.write("\n")
     return proc.returncode, stderr
 
 
-def run_scenario(ref, out_dir=OUT_DIR, progress=True, allow_large_log=False):
+class Progress:
+    """The progress of one run, fitted to where it goes.
+
+    On a terminal, a bar redrawn in place (only when what it shows changes); in a log or CI
+    (the stream is not a terminal) one line when the run ends, so a log holds one line per run.
+    """
+
+    def __init__(self, label, stream=None, width=40):
+        self.label, self.width = label, width
+        self.stream = stream if stream is not None else sys.stderr
+        self.live = self.stream.isatty()
+        self.shown = None
+        self.start = time.monotonic()
+
+    def update(self, fraction):
+        if not self.live:
+            return
+        filled = int(round(fraction * self.width))
+        text = f"\r  [{'#' * filled}{'.' * (self.width - filled)}] {100 * fraction:5.1f} %"
+        if text != self.shown:
+            self.stream.write(text)
+            self.stream.flush()
+            self.shown = text
+
+    def done(self, outcome):
+        elapsed = time.monotonic() - self.start
+        self.stop()
+        self.stream.write(f"  {self.label}: {outcome} ({elapsed:.1f} s)\n")
+        self.stream.flush()
+
+    def stop(self):
+        """End the bar's line without a result (the error that follows says what happened)."""
+        if self.live and self.shown is not None:
+            self.stream.write("\n")
+            self.stream.flush()
+            self.shown = None
+
+
+class _Silent:
+    def update(self, fraction):
+        pass
+
+    def done(self, outcome):
+        pass
+
+    def stop(self):
+        pass
+
+
+def run_scenario(ref, out_dir=OUT_DIR, progress=True, allow_large_log=False, executable=None,
+                 generated=None):
     """Render a scenario's parameter file, run it, and return its metrics.
 
     Parameters
     ----------
-    ref : str or Scenario
-        ``<model>/<name>``, or a scenario (:meth:`codegen.scenario.Scenario.with_params`).
+    ref : str, Path or Scenario
+        ``<model>/<name>``, the path of a scenario file (:func:`codegen.scenario.load_scenario`),
+        or a scenario (:meth:`codegen.scenario.Scenario.with_params`).
     out_dir : Path
         Logs go to ``out_dir/<model>/<name>.csv`` and ``.json``.
     progress : bool
-        Draw a progress bar on standard error.
+        Show the progress on standard error (:class:`Progress`: a bar on a terminal, one line
+        per run elsewhere).
     allow_large_log : bool
         Run even when the log would be larger than the SIL's limit (``fbm_sil --help``).
+    executable, generated : Path, optional
+        The SIL executable and the generated folder it was built from (a model built elsewhere);
+        ``build/<model>/fbm_sil`` and ``generated/<model>/`` by default.
 
     Returns
     -------
@@ -137,20 +185,21 @@ def run_scenario(ref, out_dir=OUT_DIR, progress=True, allow_large_log=False):
     OSError
         The parameter file cannot be written (its partial file is removed).
     """
-    scenario = load_scenario(ref) if isinstance(ref, str) else ref
-    check_build(sil_executable(scenario.model.name), scenario.model)
+    scenario = ref if isinstance(ref, Scenario) else load_scenario(ref)
+    exe = Path(executable) if executable else sil_executable(scenario.model.name)
+    check_build(exe, scenario.model, generated)
     folder = Path(out_dir) / scenario.model.name
     folder.mkdir(parents=True, exist_ok=True)
     params_file = folder / f"{scenario.name}.params"
     write_text(params_file, render_params(scenario))
     prefix = folder / scenario.name
     metrics = run_sil(scenario.model.name, params_file, prefix, progress=progress, label=scenario.ref,
-                      allow_large_log=allow_large_log)
+                      allow_large_log=allow_large_log, executable=exe)
     metrics.update(params_file=str(params_file))
     return metrics
 
 
-def run_sil(model_name, params_file, prefix, progress=False, label=None, allow_large_log=False):
+def run_sil(model_name, params_file, prefix, progress=False, label=None, allow_large_log=False, executable=None):
     """Run the SIL executable of a model on a parameter file, its logs at ``prefix.csv`` and
     ``.json`` (the build is not checked here: :func:`check_build`).
 
@@ -165,17 +214,21 @@ def run_sil(model_name, params_file, prefix, progress=False, label=None, allow_l
         The executable is not built, or it refused the parameters or failed; the previous logs
         are then left as they were.
     """
-    exe = sil_executable(model_name)
+    exe = Path(executable) if executable else sil_executable(model_name)
     if not exe.is_file():
         raise BuildError(f"{relative(exe)} is not built: run `make runtime`")
     prefix = Path(prefix)
+    label = label or str(params_file)
     argv = [str(exe)] + (["--allow-large-log"] if allow_large_log else []) + [str(params_file), str(prefix)]
-    status, stderr = _run_sil(argv, prefix, progress)
+    shown = Progress(label) if progress else _Silent()
+    status, stderr = _run_sil(argv, prefix, shown)
     if status != 0:
         how = f"exit {status}" if status > 0 else f"killed by {signal.Signals(-status).name}"
-        raise BuildError(f"{exe.name} failed on {label or params_file} ({how}): {stderr.strip()}")
+        shown.stop()
+        raise BuildError(f"{exe.name} failed on {label} ({how}): {stderr.strip()}")
     csv, meta = _log_files(prefix)
     metrics = json.loads(meta.read_text())
+    shown.done(f"{metrics['status']} at t = {metrics['final_time']:.3f} s")
     metrics.update(log=str(csv), metrics_file=str(meta))
     return metrics
 
