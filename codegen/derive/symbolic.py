@@ -97,8 +97,10 @@ def _point_inertia(m, c):
 def _body_parameters(pi0, mass_scale, offset, inertia_scale):
     """One body's dynamic parameters from its URDF ones (``pi0``, 10 numbers) and its mass scale,
     centre-of-mass offset (3, m) and inertia scale: ``I_c`` (about the centre of mass) scales,
-    the centre of mass moves, and the inertia about the joint's origin follows."""
-    m0, c0 = pi0[0], np.asarray(pi0[1:4]) / pi0[0]
+    the centre of mass moves, and the inertia about the joint's origin follows. A massless body
+    (a mount's intermediate link) stays massless: its offset moves nothing, its inertia scales."""
+    m0 = pi0[0]
+    c0 = np.asarray(pi0[1:4]) / m0 if m0 > 0 else np.zeros(3)
     d = pi0[4:]
     I_origin = np.array([[d[0], d[1], d[3]], [d[1], d[2], d[4]], [d[3], d[4], d[5]]])
     I_com = I_origin - m0 * (float(c0 @ c0) * np.eye(3) - np.outer(c0, c0))
@@ -117,8 +119,8 @@ def dynamic_parameters(model, pin_functions, plant):
     """The bodies' dynamic parameters (10 nv, Pinocchio's order) as functions of ``plant``
     (:func:`codegen.contract.plant_layout`)."""
     pi0 = np.array(pin_functions["dynamic_parameters"]()["pi"], float).ravel()
-    if (pi0[::10] <= 0).any():
-        raise ValueError(f"{model.name}: fd_param needs every body to have a positive mass")
+    if (pi0[::10] < 0).any():
+        raise ValueError(f"{model.name}: fd_param needs every body to have a mass of zero or more")
     parts = {name: plant[sl] for name, sl in plant_slices(model).items()}
     carrier, p_tip = payload_placement(model)
     out = []
