@@ -30,13 +30,13 @@ GEN_CFLAGS := -std=c99 -pedantic -Wall -Wextra -Werror -Wno-unused-parameter -O2
 # The hand-written runtime: the flight-style bar (docs/flight.md), no exception.
 RUNTIME_CFLAGS := -std=c99 -pedantic -Wall -Wextra -Wshadow -Wconversion -Wdouble-promotion \
 	-Wfloat-equal -Wvla -Werror -O2
-RUNTIME_LIB_SRC := ctl.c ctl_params.c genfn.c traj.c plant.c params.c
+RUNTIME_LIB_SRC := ctl.c ctl_params.c genfn.c traj.c plant.c params.c sensors.c
 RUNTIME_HEADERS := $(wildcard runtime_c/*.h)
 TEST_HEADERS := $(wildcard runtime_c/tests/*.h)
 # C unit tests run under the sanitizers (they link the generated code built normally).
 CTEST_CFLAGS := $(filter-out -O2,$(RUNTIME_CFLAGS)) -O1 -g \
 	-fsanitize=address,undefined,float-divide-by-zero -fno-sanitize-recover=all
-CTESTS := test_ctl test_params
+CTESTS := test_ctl test_params test_sensors
 # C tests of the runtime's own logic, linked with a test double of the generated functions
 # (runtime_c/tests/model_double.c) instead of the model's C: scripted law outputs for the
 # supervisor, closed-form oscillators for the plant.
@@ -58,7 +58,7 @@ PAPER_SCENARIOS := planar3/slow_vs planar3/slow_vs_off planar3/fast_vs_off plana
 PAPER_LOGS := $(PAPER_SCENARIOS:%=out/%.json)
 
 .PHONY: setup generate runtime ctests test test-py demo clean help path-scan sim simulate report analyze \
-	sweep example browser
+	sweep example browser campaigns
 
 help:
 	@echo "make setup     venv, Python packages, the Pinocchio-CasADi bridge (once)"
@@ -72,6 +72,7 @@ help:
 	@echo "make analyze   linearised stability analysis along those runs (out/analysis/)"
 	@echo "make report    figures and out/report.html from those logs"
 	@echo "make sweep     the paper's switching and the switching-free law on 20 paths per model (docs/sweep.md)"
+	@echo "make campaigns the shipped campaigns and singularity maps on Dask, out/campaigns/report.html"
 	@echo "make demo      set-up, generation, build, the runs, analysis, figures, report (default target)"
 	@echo "make example   docs/own-robot.md on the Franka Panda (installs example-robot-data): models/panda/, out/panda/"
 
@@ -144,6 +145,16 @@ $(foreach s,$(PAPER_SCENARIOS),$(eval $(call scenario_rule,$(s))))
 SWEEP_MODELS := $(patsubst models/%/sweep.toml,%,$(wildcard models/*/sweep.toml))
 sweep: runtime
 	$(FBM) sweep $(SWEEP_MODELS) --markdown docs/sweep.md
+
+# The shipped robustness campaigns (models/<model>/campaigns/*.toml: every law on plants drawn around
+# the model, sensors on) and the singularity maps, on a local Dask cluster; docs/campaigns.md.
+# Not part of test (about 12 minutes on 2 cores).
+CAMPAIGN_FILES := $(sort $(wildcard models/*/campaigns/*.toml))
+CAMPAIGN_MODELS := $(patsubst models/%/campaigns,%,$(wildcard models/*/campaigns))
+campaigns: runtime
+	$(FBM) campaign $(CAMPAIGN_FILES)
+	$(FBM) singularity-map $(CAMPAIGN_MODELS)
+	$(FBM) campaign-report
 
 path-scan: runtime
 	@for m in $(MODELS); do echo "== det A along the path of $$m"; $(FBM) path-scan $$m; done

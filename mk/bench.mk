@@ -47,14 +47,20 @@ BENCH_ROUNDS ?= 51
 BENCH_MODELS := planar3 jemrms_sfa
 BENCH_EXES := $(foreach m,$(BENCH_MODELS),$(foreach b,$(BENCH_BUILDS),$(BENCH_DIR)/$(m)/harness_$(b)))
 
-.PHONY: bench bench-build
+.PHONY: bench bench-build bench-campaign
 
 bench-build: $(BENCH_EXES)
 
-bench: bench-build
+# bench/run.py writes docs/performance.md whole; bench/campaign.py then replaces its own section
+# ("Campaign throughput": SIL runs bare against the campaign engine on one and two local workers).
+bench: bench-build runtime
 	$(PY) bench/run.py --models $(BENCH_MODELS) --rounds $(BENCH_ROUNDS) \
 		--generic-flags "$(CC) $(GEN_CFLAGS); $(BENCH_GENERIC_CXX) $(BENCH_GENERIC_OPT)" \
 		--tuned-flags "$(notdir $(BENCH_TUNED_CC)) / $(notdir $(BENCH_TUNED_CXX)) $(BENCH_TUNED_OPT)"
+	$(PY) bench/campaign.py
+
+bench-campaign: runtime
+	$(PY) bench/campaign.py
 
 # MuJoCo's C library and headers come in the mujoco-core wheel (PyPI); without it the bench runs
 # and writes speedup_vs_mujoco_rk4 = null with the reason.

@@ -1,4 +1,5 @@
-/* Software-in-the-loop run: the controller of ctl.c against the plant of plant.c.
+/* Software-in-the-loop run: the controller of ctl.c against the plant of plant.c, through the
+ * sensor and actuator models of sensors.c (off unless the parameter file sets them).
  *
  * usage: fbm_sil [--allow-large-log] PARAMS OUT_PREFIX
  *        fbm_sil --check PARAMS     validate PARAMS only: "ok: N steps, at most R rows, a log of
@@ -29,6 +30,7 @@
 #include "genfn.h"
 #include "params.h"
 #include "plant.h"
+#include "sensors.h"
 
 enum { EXIT_DONE = 0, EXIT_USAGE = 2, EXIT_IO = 3, EXIT_SETUP = 4, RUN_STOPPED = -1 };
 enum { PATH_MAX_LEN = 4096 };
@@ -287,6 +289,7 @@ static void write_json(FILE *f, const metrics_t *m, const sil_params_t *p, doubl
 static int run(const sil_params_t *p, FILE *csv, metrics_t *m)
 {
     double q[FBM_NV], v[FBM_NV], vdot[FBM_NV], tau[FBM_NA], vdot_b_meas[FBM_NB], tip[3];
+    double q_meas[FBM_NV], v_meas[FBM_NV], tau_applied[FBM_NA];
     ctl_telemetry_t tel;
     const unsigned long last = n_steps(p);
     double q_row[FBM_NV], v_row[FBM_NV];
@@ -297,9 +300,11 @@ static int run(const sil_params_t *p, FILE *csv, metrics_t *m)
         v[i] = 0.0;
         vdot[i] = 0.0;
     }
-    if (ctl_init(&p->ctl, q) != CTL_OK || plant_init() != PLANT_OK) {
+    if (ctl_init(&p->ctl, q) != CTL_OK || plant_init() != PLANT_OK ||
+        plant_set_params(p->plant_params) != PLANT_OK) {
         return EXIT_SETUP;
     }
+    sensors_init(&p->sensors);
     write_header(csv);
     m->reason = "motion completed";
     for (step = 0ul; step <= last; ++step) {
@@ -312,7 +317,8 @@ static int run(const sil_params_t *p, FILE *csv, metrics_t *m)
             return RUN_STOPPED;
         }
         for (i = 0; i < FBM_NB; ++i) vdot_b_meas[i] = vdot[i];
-        cs = ctl_step(t, q, v, vdot_b_meas, tau, &tel);
+        sensors_measure(q, v, q_meas, v_meas);
+        cs = ctl_step(t, q_meas, v_meas, vdot_b_meas, tau, &tel);
         if (tip_position(q, tip) != 0) {
             (void)ctl_terminate();
             return EXIT_SETUP;
@@ -335,7 +341,8 @@ static int run(const sil_params_t *p, FILE *csv, metrics_t *m)
         if (step == last) {
             break;
         }
-        ps = plant_rk4(q, v, tau, p->ctl.dt, &p->plant, vdot);
+        sensors_actuate(tau, tau_applied);
+        ps = plant_rk4(q, v, tau_applied, p->ctl.dt, &p->plant, vdot);
         if (ps != PLANT_OK) {
             if (!logged && p->log_every > 0) {
                 write_row(csv, t, (int)cs, q_row, v_row, tau, tip, &tel); /* a log ends at its last step */

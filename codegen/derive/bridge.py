@@ -136,7 +136,8 @@ def pinocchio_functions(model, bridge=BRIDGE_EXE, snap_roundoff=True):
     -------
     dict of str to casadi.Function
         ``crba``, ``rnea``, ``aba``, ``com``, ``centroidal``, ``frame_<name>`` for the
-        end-effector and the ``J_e`` frames, and ``subtree`` (the manipulator's subtree).
+        end-effector and the ``J_e`` frames, ``subtree`` (the manipulator's subtree), and
+        ``aba_param`` and ``dynamic_parameters`` (ABA on symbolic inertias, and the URDF's).
     """
     bridge = Path(bridge)
     if not bridge.is_file():
@@ -150,7 +151,7 @@ def pinocchio_functions(model, bridge=BRIDGE_EXE, snap_roundoff=True):
         cmd = [str(bridge), str(urdf), out, "--gravity", *(repr(float(g)) for g in model.gravity)]
         for frame in frames:
             cmd += ["--frame", frame]
-        cmd += ["--subtree", model.subtree_joint]
+        cmd += ["--subtree", model.subtree_joint, "--parametric"]
         if not snap_roundoff:
             cmd.append("--no-snap")
         result = subprocess.run(cmd, capture_output=True, text=True)

@@ -242,6 +242,9 @@ def write_report(out_dir=OUT_DIR, analysis=None):
               "positions where det A = 0 with the first joint at its current angle.</p>"]
     parts += _beyond_section(runs, out_dir)
     parts += _analysis_link(analysis, out_dir)
+    if (out_dir / "campaigns" / "report.html").is_file():
+        parts.append("<h2>Robustness campaigns</h2><p>Model error, sensor noise and delay, Monte Carlo over "
+                     "every law (docs/campaigns.md): <a href='campaigns/report.html'>campaigns/report.html</a></p>")
     parts.append(f"<p>Logs: {', '.join(relative(out_dir / (r + '.csv')) for r in SCENARIOS)}.</p></body></html>")
     path = out_dir / "report.html"
     write_text(path, "\n".join(parts) + "\n")

@@ -193,17 +193,43 @@ def run_scenario(ref, out_dir=OUT_DIR, progress=True, allow_large_log=False, exe
     params_file = folder / f"{scenario.name}.params"
     write_text(params_file, render_params(scenario))
     prefix = folder / scenario.name
+    metrics = run_sil(scenario.model.name, params_file, prefix, progress=progress, label=scenario.ref,
+                      allow_large_log=allow_large_log, executable=exe)
+    metrics.update(params_file=str(params_file))
+    return metrics
+
+
+def run_sil(model_name, params_file, prefix, progress=False, label=None, allow_large_log=False, executable=None):
+    """Run the SIL executable of a model on a parameter file, its logs at ``prefix.csv`` and
+    ``.json`` (the build is not checked here: :func:`check_build`).
+
+    Returns
+    -------
+    dict
+        The run's metrics (the JSON file), plus ``log`` and ``metrics_file``.
+
+    Raises
+    ------
+    BuildError
+        The executable is not built, or it refused the parameters or failed; the previous logs
+        are then left as they were.
+    """
+    exe = Path(executable) if executable else sil_executable(model_name)
+    if not exe.is_file():
+        raise BuildError(f"{relative(exe)} is not built: run `make runtime`")
+    prefix = Path(prefix)
+    label = label or str(params_file)
     argv = [str(exe)] + (["--allow-large-log"] if allow_large_log else []) + [str(params_file), str(prefix)]
-    shown = Progress(scenario.ref) if progress else _Silent()
+    shown = Progress(label) if progress else _Silent()
     status, stderr = _run_sil(argv, prefix, shown)
     if status != 0:
         how = f"exit {status}" if status > 0 else f"killed by {signal.Signals(-status).name}"
         shown.stop()
-        raise BuildError(f"{exe.name} failed on {scenario.ref} ({how}): {stderr.strip()}")
+        raise BuildError(f"{exe.name} failed on {label} ({how}): {stderr.strip()}")
     csv, meta = _log_files(prefix)
     metrics = json.loads(meta.read_text())
     shown.done(f"{metrics['status']} at t = {metrics['final_time']:.3f} s")
-    metrics.update(log=str(csv), metrics_file=str(meta), params_file=str(params_file))
+    metrics.update(log=str(csv), metrics_file=str(meta))
     return metrics
 
 

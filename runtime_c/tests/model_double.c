@@ -15,6 +15,7 @@ static const int TIP_IN[1] = {FBM_NV};
 static const int TIP_OUT[2] = {3, 9};
 static const int FD_IN[3] = {FBM_NV, FBM_NV, FBM_NA};
 static const int FD_OUT[1] = {FBM_NV};
+static const int FD_PARAM_IN[4] = {FBM_NV, FBM_NV, FBM_NA, FBM_NPLANT};
 
 /* CasADi's pattern of a dense column of sizes[i] entries: nrow, ncol, 1 (dense). */
 static const casadi_int *dense(casadi_int store[][3], const int *sizes, int n, casadi_int i)
@@ -122,3 +123,4 @@ static int fd(const casadi_real **arg, casadi_real **res)
 FBM_MODES(DOUBLE_LAW)
 DOUBLE_FUNCTION(tip, tip(arg, res), 1, TIP_IN, 2, TIP_OUT)
 DOUBLE_FUNCTION(fd, fd(arg, res), 3, FD_IN, 1, FD_OUT)
+DOUBLE_FUNCTION(fd_param, fd(arg, res), 4, FD_PARAM_IN, 1, FD_OUT)

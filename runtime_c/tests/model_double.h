@@ -10,7 +10,9 @@
  *     step by step and reads back which law ran with which held momentum and K_L;
  *   - tip: the tip at the origin, orientation the identity, whatever q;
  *   - fd: independent damped oscillators with a closed-form solution,
- *       vdot_i = -g_double_w2[i] (q_i - q_rest_i) - g_double_c[i] v_i + (i >= FBM_NB ? tau_{i - FBM_NB} : 0).
+ *       vdot_i = -g_double_w2[i] (q_i - q_rest_i) - g_double_c[i] v_i + (i >= FBM_NB ? tau_{i - FBM_NB} : 0);
+ *   - fd_param: the same oscillators, its plant parameters (fourth input) not read: a run with
+ *     a drawn plant integrates the double's fd.
  * Every input and output is dense; no work memory. */
 #ifndef MODEL_DOUBLE_H
 #define MODEL_DOUBLE_H
