@@ -65,7 +65,7 @@ class _Quantities:
     :attr:`codegen.derive.options.Derivation.factored`)."""
 
     def __init__(self, model, pf, syms, coupling_rate="rnea", factored=True):
-        k, n = model.k, model.n
+        k = model.k
         self.model, self.factored = model, factored
         q, v = syms["q_all"], syms["v_all"]
         self.q, self.v, self.qdot, self.v_b = q, v, v[k:], v[:k]
