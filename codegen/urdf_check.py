@@ -107,10 +107,13 @@ def _check_link(file, link):
     if mass_element is None or inertia_element is None:
         raise ModelFileError(f"{where} needs a <mass> and an <inertia>")
     mass = _numbers(where, mass_element, "value", 1)[0]
+    i = {key: _numbers(where, inertia_element, key, 1)[0] for key in _INERTIA_KEYS}
+    if mass == 0.0 and not any(i.values()):
+        return  # a massless link written out (vendor URDFs do: a flange, a hand's frame)
     if not mass > 0.0:
         raise ParameterError(f"{where} <mass value={mass_element.get('value')!r}>: a link with an "
-                             "<inertial> needs a positive mass (a massless link has no <inertial>)")
-    i = {key: _numbers(where, inertia_element, key, 1)[0] for key in _INERTIA_KEYS}
+                             "<inertial> needs a positive mass, or a mass of 0 with a zero inertia "
+                             "(a massless link)")
     tensor = np.array([[i["ixx"], i["ixy"], i["ixz"]], [i["ixy"], i["iyy"], i["iyz"]],
                        [i["ixz"], i["iyz"], i["izz"]]])
     _check_inertia(where, tensor)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import shutil
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from codegen.errors import DimensionError, ModelError, ModelFileError, ParameterError, UnknownNameError
@@ -157,10 +158,28 @@ def test_bad_urdf_raises_a_typed_error(planar3_copy, old, new, error, message):
 
 
 def test_urdf_with_a_massless_inertial_is_refused(planar3_copy):
+    # mass 0 with link1's inertia: no rigid body has inertia without mass
     _edit(planar3_copy / "planar3.urdf", '<mass value="1.0"/>', '<mass value="0"/>')
     with pytest.raises(ParameterError, match=r"link 'link1' <inertial> <mass value='0'>: a link with an "
-                                             r"<inertial> needs a positive mass"):
+                                             r"<inertial> needs a positive mass, or a mass of 0 with a zero inertia"):
         load_model(planar3_copy)
+
+
+def test_urdf_with_a_massless_link_written_out_is_read_as_one_without_inertial(planar3_copy):
+    # vendor URDFs write a massless link as mass 0 and a zero inertia (the Panda's link8): the
+    # same model as that link without <inertial>
+    urdf = planar3_copy / "planar3.urdf"
+    text = urdf.read_text()
+    _edit(urdf, "</robot>", '<link name="flange"><inertial><mass value="0"/><origin xyz="0 0 0"/>'
+          '<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial></link>'
+          '<joint name="to_flange" type="fixed"><parent link="link3"/><child link="flange"/></joint></robot>')
+    with_inertial = load_model(planar3_copy)
+    urdf.write_text(text.replace("</robot>", '<link name="flange"/><joint name="to_flange" type="fixed">'
+                                 '<parent link="link3"/><child link="flange"/></joint></robot>'))
+    without = load_model(planar3_copy)
+    q = np.array([0.01, 0.3, -0.2, 0.5])
+    assert np.array_equal(pin.crba(with_inertial.pin_model, with_inertial.pin_model.createData(), q),
+                          pin.crba(without.pin_model, without.pin_model.createData(), q))
 
 
 def test_a_plate_at_the_triangle_bound_is_accepted(planar3_copy):
