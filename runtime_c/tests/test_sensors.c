@@ -6,19 +6,8 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "check.h"
 #include "sensors.h"
-
-static int g_passed, g_failed;
-
-static void check(int ok, const char *what)
-{
-    printf("%s: %s\n", ok ? "ok  " : "FAIL", what);
-    if (ok) {
-        g_passed++;
-    } else {
-        g_failed++;
-    }
-}
 
 static const double LIMIT[FBM_NA] = FBM_TORQUE_LIMIT;
 
@@ -208,6 +197,5 @@ int main(void)
     test_delay();
     test_torque();
     test_noise();
-    printf("%d passed, %d failed\n", g_passed, g_failed);
-    return g_failed == 0 ? 0 : 1;
+    return check_summary();
 }
