@@ -42,6 +42,96 @@ ENTER_TRIGGERS = ("never", "base_accel", "det_below", "time", "margin_below")
 EXIT_TRIGGERS = ("never", "det_above", "time", "margin_above")
 
 
+class Range:
+    """The values one run parameter may take (a key of the SIL's parameter file,
+    runtime_c/params.h, and of the scenario it is rendered from): ``low`` and ``high`` (None: no
+    bound), ``low`` excluded when ``low_open``; ``unit`` ends the words of the messages, and
+    ``words`` replaces them where the range is checked together with other keys."""
+
+    def __init__(self, low=None, high=None, low_open=False, unit="", words=""):
+        self.low, self.high, self.low_open, self.unit, self._words = low, high, low_open, unit, words
+
+    def __contains__(self, x):
+        if x != x or x in (float("inf"), float("-inf")):
+            return False
+        above = self.low is None or (x > self.low if self.low_open else x >= self.low)
+        return above and (self.high is None or x <= self.high)
+
+    @property
+    def text(self):
+        """What a value must be, as both languages' messages say it: ``in [1e-6, 0.1] s``."""
+        if self._words:
+            return self._words
+        lo = _number_text(self.low)
+        if self.high is None:
+            words = f"{'>' if self.low_open else '>='} {lo}"
+        else:
+            words = f"in {'(' if self.low_open else '['}{lo}, {_number_text(self.high)}]"
+        return f"{words} {self.unit}" if self.unit else words
+
+
+def _number_text(x):
+    """A bound as the messages write it: ``1e-6``, ``0.1``, ``10``, ``1e4``, ``1000000``."""
+    if isinstance(x, int):
+        return str(x)
+    text = f"{x:.0e}" if abs(x) >= 1e3 and float(f"{x:.0e}") == x else f"{x:g}"
+    mantissa, _, exponent = text.partition("e")
+    return mantissa + (f"e{int(exponent)}" if exponent else "")
+
+
+_TIMES_MARGIN = "(times the margin at the start)"
+_TIMES_TORQUE = "(times the torque limit)"
+
+#: The range of every bounded run parameter: the Python validator (codegen/scenario.py) and the C
+#: parser and table check (runtime_c/params.c, ctl_params.c, through ``FBM_RANGE_<PARAM>`` of the
+#: generated header) both read this table. The control step: below 1e-6 s the time of a step loses
+#: its resolution and the run its meaning, above 0.1 s the laws are sampled too coarsely.
+PARAMETER_RANGES = {
+    "dt": Range(1e-6, 0.1, unit="s"),
+    "duration": Range(0.0, 1e4, low_open=True, unit="s"),
+    "rest": Range(0.0, 1e4, unit="s"),
+    "kp": Range(0.0), "kd": Range(0.0), "kvs": Range(0.0), "kmc": Range(0.0),
+    "a_max": Range(0.0, low_open=True), "d_max": Range(0.0, low_open=True),
+    "t_in": Range(0.0, unit="s"),
+    "t_out": Range(words="> t_in"),
+    "reparameterize": Range(0, 1, words="0 or 1"), "replan": Range(0, 1, words="0 or 1"),
+    "max_deflection": Range(0.0, low_open=True), "max_rate": Range(0.0, low_open=True),
+    "max_hold_steps": Range(0, 1_000_000),
+    "plant_max_deflection": Range(0.0, low_open=True), "plant_max_rate": Range(0.0, low_open=True),
+    "initial_deflection": Range(words="with |x| < plant_max_deflection"),
+    "max_entries": Range(1, 1_000_000),
+    "kl": Range(0.0, unit="(1/s)"),
+    "margin_in": Range(0.0, 1.0, low_open=True),
+    "margin_out": Range(0.0, 1.0, low_open=True, words="in [margin_in, 1]"),
+    "sr_eps": Range(0.0, unit=_TIMES_MARGIN), "sr_lambda": Range(0.0, unit=_TIMES_MARGIN),
+    "sr_h": Range(0.0, 1.0),
+    "retime": Range(0, 1, words="0 or 1"),
+    "retime_margin": Range(0.0, low_open=True, unit=_TIMES_MARGIN),
+    "retime_min_rate": Range(0.0, 1.0, low_open=True),
+    "retime_time": Range(0.0, low_open=True, unit="s"),
+    "path_direction": Range(-1.0, 1.0, words="in [-1, 1], together a unit vector"),
+    "path_length": Range(0.0, 1e3, low_open=True, unit="m"),
+    "initial_arm": Range(-1e3, 1e3, unit="(rad or m)"),
+    "log_every": Range(0, 1_000_000),
+    "plant_mass_scale": Range(0.1, 10.0),
+    "plant_com_offset": Range(-10.0, 10.0, unit="m"),
+    "plant_inertia_scale": Range(0.1, 10.0),
+    "plant_payload": Range(0.0, 1e5, unit="kg"),
+    "plant_stiffness_scale": Range(0.1, 10.0),
+    "plant_damping_scale": Range(0.0, 10.0),
+    "plant_joint_damping_scale": Range(0.0, 10.0),
+    "sensor_seed": Range(0, 999_999_999),
+    **{f"sensor_{s}": Range(0.0, 1.0) for s in ("base_quantum", "base_noise", "base_rate_quantum",
+                                                  "base_rate_noise", "rate_quantum", "rate_noise")},
+    "sensor_base_delay": Range(0, 100, unit="steps"),
+    "torque_quantum": Range(0.0, 1.0, unit=_TIMES_TORQUE),
+    "torque_bias": Range(-1.0, 1.0, unit=_TIMES_TORQUE),
+}
+
+#: The most control steps of a run, ``(duration + rest) / dt``.
+MAX_STEPS = 10**8
+
+
 def _offsets(layout):
     out, start = {}, 0
     for name, size in layout:
@@ -165,4 +255,28 @@ def c_macros(model):
                          ("FBM_EXIT", EXIT_TRIGGERS)):
         lines.append(f"/* X(name, text) for every choice of {macro.lower()[4:]}, numbered from 0 */")
         lines.append(f"#define {macro}(X) " + " ".join(f'X({n.upper()}, "{n}")' for n in names))
+    return lines + _range_macros()
+
+
+def _range_macros():
+    """:data:`PARAMETER_RANGES` and :data:`MAX_STEPS` as C macros: ``FBM_RANGE_<PARAM>`` is the
+    initialiser of the runtime's ``ctl_range_t`` (low kind, low, high kind, high, text), with
+    ``FBM_RANGE_<PARAM>_LO``, ``_HI`` (where bounded) and ``_TEXT`` for the C that needs one part."""
+    lines = ["/* The bounds of the run parameters: kinds of a bound, then per parameter its range */",
+             "#define FBM_BOUND_NONE 0", "#define FBM_BOUND_INCL 1", "#define FBM_BOUND_EXCL 2"]
+    for param, r in PARAMETER_RANGES.items():
+        name = f"FBM_RANGE_{param.upper()}"
+        lo_kind = "NONE" if r.low is None else "EXCL" if r.low_open else "INCL"
+        hi_kind = "NONE" if r.high is None else "INCL"
+        for part, value in (("LO", r.low), ("HI", r.high)):
+            if value is not None:
+                lines.append(f"#define {name}_{part} {value!r}")
+        lines.append(f'#define {name}_TEXT "{r.text}"')
+        lo = f"{name}_LO" if r.low is not None else "0.0"
+        hi = f"{name}_HI" if r.high is not None else "0.0"
+        lines.append(f"#define {name} {{FBM_BOUND_{lo_kind}, {lo}, FBM_BOUND_{hi_kind}, {hi}, {name}_TEXT}}")
+    lines.append("/* X(PARAM) for every parameter with a range, in order */")
+    lines.append("#define FBM_RANGES(X) " + " ".join(f"X({param.upper()})" for param in PARAMETER_RANGES))
+    lines.append(f"#define FBM_MAX_STEPS {float(MAX_STEPS)!r} /* control steps of a run at most */")
+    lines.append(f'#define FBM_MAX_STEPS_TEXT "{_number_text(float(MAX_STEPS))}"')
     return lines

@@ -4,29 +4,21 @@ parameter file of the C runtime (the format documented in ``runtime_c/params.h``
 from __future__ import annotations
 
 import dataclasses
-import math
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from .contract import (ENTER_TRIGGERS, EXIT_TRIGGERS, MODES, PLANT_NOMINAL, SELF_MOTION_DAMPING, pack_gains,
-                       plant_layout)
+from .contract import (ENTER_TRIGGERS, EXIT_TRIGGERS, MAX_STEPS, MODES, PARAMETER_RANGES, PLANT_NOMINAL,
+                       SELF_MOTION_DAMPING, pack_gains, plant_layout)
 from .errors import ModelFileError, ParameterError
 from .model import TWIST_COMPONENTS, is_finite_number, load_model
 from .paths import model_dir, relative
 
 
-# The bounds the C parser also enforces (runtime_c/params.c and ctl_params.c, documented in
-# runtime_c/params.h); tests/test_limits.py feeds one table of cases to both.
-#: The control and integration step (s): below DT_MIN the time of a step loses its resolution and
-#: the run its meaning; above DT_MAX the laws are sampled too coarsely.
-DT_MIN, DT_MAX = 1e-6, 0.1
-#: The longest motion, and the longest rest after it (s).
-TIME_MAX = 1e4
-#: The most control steps of a run, ``(duration + rest) / dt``.
-MAX_STEPS = 10**8
+# The ranges are codegen/contract.py's PARAMETER_RANGES, which the C parser reads from the generated
+# header (runtime_c/params.c, ctl_params.c); tests/test_limits.py feeds one table of cases to both.
 
 _SCHEMA = {
     "": {"description", "motion", "gains", "neighbourhood", "limits", "initial"},
@@ -49,28 +41,27 @@ _SCHEMA = {
 _OPTIONAL = {"": {"path", "plant", "sensors"}, "path": {"direction", "length", "start"},
              "plant": _SCHEMA["plant"], "sensors": _SCHEMA["sensors"]}
 
-#: The runtime keys of ``[plant]`` and ``[sensors]`` (runtime_c/params.h) with the ranges and the
-#: words of runtime_c/params.c: (parameter, section, key, low, high, integer, what a value must be).
-#: A list's length is the layout's (codegen/contract.py, plant_layout) or the number of actuated
-#: joints (torque_bias); absent from a scenario, the value is the nominal plant's or off.
+#: The runtime keys of ``[plant]`` and ``[sensors]`` (runtime_c/params.h): (parameter, section, key,
+#: integer). A list's length is the layout's (codegen/contract.py, plant_layout) or the number of
+#: actuated joints (torque_bias); absent from a scenario, the value is the nominal plant's or off.
 _RUNTIME_KEYS = (
-    ("plant_mass_scale", "plant", "mass_scale", 0.1, 10.0, False, "in [0.1, 10]"),
-    ("plant_com_offset", "plant", "com_offset", -10.0, 10.0, False, "in [-10, 10] m"),
-    ("plant_inertia_scale", "plant", "inertia_scale", 0.1, 10.0, False, "in [0.1, 10]"),
-    ("plant_payload", "plant", "payload", 0.0, 1e5, False, "in [0, 1e5] kg"),
-    ("plant_stiffness_scale", "plant", "stiffness_scale", 0.1, 10.0, False, "in [0.1, 10]"),
-    ("plant_damping_scale", "plant", "damping_scale", 0.0, 10.0, False, "in [0, 10]"),
-    ("plant_joint_damping_scale", "plant", "joint_damping_scale", 0.0, 10.0, False, "in [0, 10]"),
-    ("sensor_seed", "sensors", "seed", 0, 999_999_999, True, "in [0, 999999999]"),
-    ("sensor_base_quantum", "sensors", "base_quantum", 0.0, 1.0, False, "in [0, 1]"),
-    ("sensor_base_noise", "sensors", "base_noise", 0.0, 1.0, False, "in [0, 1]"),
-    ("sensor_base_rate_quantum", "sensors", "base_rate_quantum", 0.0, 1.0, False, "in [0, 1]"),
-    ("sensor_base_rate_noise", "sensors", "base_rate_noise", 0.0, 1.0, False, "in [0, 1]"),
-    ("sensor_rate_quantum", "sensors", "rate_quantum", 0.0, 1.0, False, "in [0, 1]"),
-    ("sensor_rate_noise", "sensors", "rate_noise", 0.0, 1.0, False, "in [0, 1]"),
-    ("sensor_base_delay", "sensors", "base_delay", 0, 100, True, "in [0, 100] steps"),
-    ("torque_quantum", "sensors", "torque_quantum", 0.0, 1.0, False, "in [0, 1] (times the torque limit)"),
-    ("torque_bias", "sensors", "torque_bias", -1.0, 1.0, False, "in [-1, 1] (times the torque limit)"),
+    ("plant_mass_scale", "plant", "mass_scale", False),
+    ("plant_com_offset", "plant", "com_offset", False),
+    ("plant_inertia_scale", "plant", "inertia_scale", False),
+    ("plant_payload", "plant", "payload", False),
+    ("plant_stiffness_scale", "plant", "stiffness_scale", False),
+    ("plant_damping_scale", "plant", "damping_scale", False),
+    ("plant_joint_damping_scale", "plant", "joint_damping_scale", False),
+    ("sensor_seed", "sensors", "seed", True),
+    ("sensor_base_quantum", "sensors", "base_quantum", False),
+    ("sensor_base_noise", "sensors", "base_noise", False),
+    ("sensor_base_rate_quantum", "sensors", "base_rate_quantum", False),
+    ("sensor_base_rate_noise", "sensors", "base_rate_noise", False),
+    ("sensor_rate_quantum", "sensors", "rate_quantum", False),
+    ("sensor_rate_noise", "sensors", "rate_noise", False),
+    ("sensor_base_delay", "sensors", "base_delay", True),
+    ("torque_quantum", "sensors", "torque_quantum", False),
+    ("torque_bias", "sensors", "torque_bias", False),
 )
 
 
@@ -159,14 +150,20 @@ def expand_refs(names):
     return refs
 
 
-def _number(table, section, key, low=-math.inf, high=math.inf, strict_low=False):
+def _number(table, section, key, param=""):
+    """A finite number within the range of ``param`` (codegen/contract.py; by default the key's,
+    None for no range)."""
     value = table[key]
     if not is_finite_number(value):
         raise ScenarioError(f"[{section}].{key} must be a finite number, got {value!r}")
-    if value < low or value > high or (strict_low and value == low):
-        bound = f"{'>' if strict_low else '>='} {low}" + (f" and <= {high}" if high < math.inf else "")
-        raise ParameterError(f"[{section}].{key} must be {bound}, got {value!r}")
+    _check_range(section, key, param, value)
     return float(value)
+
+
+def _check_range(section, key, param, value, where=""):
+    param = param if param != "" else key
+    if param is not None and value not in PARAMETER_RANGES[param]:
+        raise ParameterError(f"[{section}].{key}{where} must be {PARAMETER_RANGES[param].text}, got {value!r}")
 
 
 def _list(table, section, key, length):
@@ -178,12 +175,12 @@ def _list(table, section, key, length):
     return np.array(value, dtype=float)
 
 
-def _integer(table, section, key, low, high):
+def _integer(table, section, key, param=""):
+    """An integer within the range of ``param`` (as :func:`_number`)."""
     value = table[key]
     if isinstance(value, bool) or not isinstance(value, int):
         raise ScenarioError(f"[{section}].{key} must be an integer, got {value!r}")
-    if not low <= value <= high:
-        raise ParameterError(f"[{section}].{key} must be in [{low}, {high}], got {value}")
+    _check_range(section, key, param, value)
     return value
 
 
@@ -280,41 +277,41 @@ def validate_scenario(model, path, doc):
     mo, ga, nb, li = doc["motion"], doc["gains"], doc["neighbourhood"], doc["limits"]
     params = {
         "model": model.name,
-        "dt": _number(mo, "motion", "dt", DT_MIN, DT_MAX),
-        "duration": _number(mo, "motion", "duration", 0.0, TIME_MAX, strict_low=True),
-        "rest": _number(mo, "motion", "rest", 0.0, TIME_MAX),
-        "kp": _task_gains(model, _nonneg(_list(ga, "gains", "kp", model.m), "kp")),
-        "kd": _task_gains(model, _nonneg(_list(ga, "gains", "kd", model.m), "kd")),
-        "kvs": _nonneg(_list(ga, "gains", "kvs", k), "kvs"),
-        "kmc": _nonneg(_list(ga, "gains", "kmc", k_mom), "kmc"),
+        "dt": _number(mo, "motion", "dt"),
+        "duration": _number(mo, "motion", "duration"),
+        "rest": _number(mo, "motion", "rest"),
+        "kp": _task_gains(model, _all_in_range(_list(ga, "gains", "kp", model.m), "gains", "kp")),
+        "kd": _task_gains(model, _all_in_range(_list(ga, "gains", "kd", model.m), "gains", "kd")),
+        "kvs": _all_in_range(_list(ga, "gains", "kvs", k), "gains", "kvs"),
+        "kmc": _all_in_range(_list(ga, "gains", "kmc", k_mom), "gains", "kmc"),
         "inside_mode": _choice(nb, "neighbourhood", "inside", MODES),
         "outside_mode": _choice(nb, "neighbourhood", "outside", MODES),
         "enter": _choice(nb, "neighbourhood", "enter", ENTER_TRIGGERS),
         "exit": _choice(nb, "neighbourhood", "exit", EXIT_TRIGGERS),
-        "a_max": _number(nb, "neighbourhood", "a_max", 0.0, strict_low=True),
-        "d_max": _number(nb, "neighbourhood", "d_max", 0.0, strict_low=True),
-        "t_in": _number(nb, "neighbourhood", "t_in", 0.0),
-        "t_out": _number(nb, "neighbourhood", "t_out", 0.0),
+        "a_max": _number(nb, "neighbourhood", "a_max"),
+        "d_max": _number(nb, "neighbourhood", "d_max"),
+        "t_in": _number(nb, "neighbourhood", "t_in"),
+        "t_out": _number(nb, "neighbourhood", "t_out"),
         "reparameterize": _flag(nb, "neighbourhood", "reparameterize"),
         "replan": _flag(nb, "neighbourhood", "replan"),
-        "max_deflection": _number(li, "limits", "max_deflection", 0.0, strict_low=True),
-        "max_rate": _number(li, "limits", "max_rate", 0.0, strict_low=True),
-        "max_hold_steps": _integer(li, "limits", "max_hold_steps", 0, 1_000_000),
-        "plant_max_deflection": _number(li, "limits", "plant_max_deflection", 0.0, strict_low=True),
-        "plant_max_rate": _number(li, "limits", "plant_max_rate", 0.0, strict_low=True),
+        "max_deflection": _number(li, "limits", "max_deflection"),
+        "max_rate": _number(li, "limits", "max_rate"),
+        "max_hold_steps": _integer(li, "limits", "max_hold_steps"),
+        "plant_max_deflection": _number(li, "limits", "plant_max_deflection"),
+        "plant_max_rate": _number(li, "limits", "plant_max_rate"),
         "initial_deflection": _list(doc["initial"], "initial", "deflection", k),
-        "max_entries": _integer(nb, "neighbourhood", "max_entries", 1, 1_000_000),
-        "kl": _number(ga, "gains", "kl", 0.0),
+        "max_entries": _integer(nb, "neighbourhood", "max_entries"),
+        "kl": _number(ga, "gains", "kl"),
         "self_motion_damping": _choice(nb, "neighbourhood", "self_motion_damping", SELF_MOTION_DAMPING),
-        "margin_in": _number(nb, "neighbourhood", "margin_in", 0.0, 1.0, strict_low=True),
-        "margin_out": _number(nb, "neighbourhood", "margin_out", 0.0, 1.0, strict_low=True),
-        "sr_eps": _number(ga, "gains", "sr_eps", 0.0),
-        "sr_lambda": _number(ga, "gains", "sr_lambda", 0.0),
-        "sr_h": _number(ga, "gains", "sr_h", 0.0, 1.0),
+        "margin_in": _number(nb, "neighbourhood", "margin_in"),
+        "margin_out": _number(nb, "neighbourhood", "margin_out"),
+        "sr_eps": _number(ga, "gains", "sr_eps"),
+        "sr_lambda": _number(ga, "gains", "sr_lambda"),
+        "sr_h": _number(ga, "gains", "sr_h"),
         "retime": _flag(mo, "motion", "retime"),
-        "retime_margin": _number(mo, "motion", "retime_margin", 0.0, strict_low=True),
-        "retime_min_rate": _number(mo, "motion", "retime_min_rate", 0.0, 1.0, strict_low=True),
-        "retime_time": _number(mo, "motion", "retime_time", 0.0, strict_low=True),
+        "retime_margin": _number(mo, "motion", "retime_margin"),
+        "retime_min_rate": _number(mo, "motion", "retime_min_rate"),
+        "retime_time": _number(mo, "motion", "retime_time"),
         **_path(doc["path"], model),
         "log_every": 1,  # the SIL's logging, not the scenario's: codegen.sim.simulate.run_scenario
         **_runtime_params(doc, model),
@@ -337,8 +334,10 @@ def _path(table, model):
         if norm == 0.0:
             raise ParameterError("[path].direction must be a non-zero vector, got [0, 0, 0]")
         direction = direction / norm
-    length = _number(table, "path", "length", 0.0, 1e3, strict_low=True) if "length" in table else model.path_length
-    start = _list(table, "path", "start", model.n) if "start" in table else model.q_rest[model.k:]
+    length = _number(table, "path", "length", "path_length") if "length" in table else model.path_length
+    start = model.q_rest[model.k:]
+    if "start" in table:
+        start = _all_in_range(_list(table, "path", "start", model.n), "path", "start", "initial_arm")
     return {"path_direction": np.asarray(direction, float), "path_length": float(length),
             "initial_arm": np.asarray(start, float)}
 
@@ -366,12 +365,12 @@ def _runtime_params(doc, model):
     ``[sensors]`` (``com_offset`` as one ``[x, y, z]`` per body); the ranges are checked by
     :func:`_check_runtime_ranges`."""
     out = {}
-    for param, section, key, _, _, integer, _ in _RUNTIME_KEYS:
+    for param, section, key, integer in _RUNTIME_KEYS:
         table, n = doc[section], _runtime_length(model, param)
         if key not in table:
             out[param] = _runtime_default(model, param, integer)
         elif integer:
-            out[param] = _integer(table, section, key, -2**62, 2**62)
+            out[param] = _integer(table, section, key, None)  # ranges: _check_runtime_ranges
         elif key == "com_offset":
             value = table[key]
             if not isinstance(value, list) or not all(isinstance(row, list) and len(row) == 3 for row in value):
@@ -381,13 +380,13 @@ def _runtime_params(doc, model):
         elif n:
             out[param] = _list(table, section, key, n)
         else:
-            out[param] = _number(table, section, key)
+            out[param] = _number(table, section, key, None)
     return out
 
 
 def _check_runtime_ranges(model, p):
-    """The ranges of runtime_c/params.c for ``[plant]`` and ``[sensors]``, with its words."""
-    for param, section, key, low, high, integer, expect in _RUNTIME_KEYS:
+    """The ranges of ``[plant]`` and ``[sensors]``, entry by entry, with the C parser's words."""
+    for param, section, key, integer in _RUNTIME_KEYS:
         n = _runtime_length(model, param)
         values = np.atleast_1d(np.asarray(p[param], float))
         if integer and (isinstance(p[param], bool) or not isinstance(p[param], (int, np.integer))):
@@ -395,15 +394,14 @@ def _check_runtime_ranges(model, p):
         if values.size != max(n, 1):
             raise ScenarioError(f"[{section}].{key} has {values.size} entries, expected {max(n, 1)}")
         for i, x in enumerate(values):
-            if not (math.isfinite(x) and low <= x <= high):
-                where = f" value {i + 1}" if n else ""
-                shown = p[param] if not n else float(x)
-                raise ParameterError(f"[{section}].{key}{where} must be {expect}, got {shown!r}")
+            _check_range(section, key, param, p[param] if not n else float(x), f" value {i + 1}" if n else "")
 
 
-def _nonneg(values, key):
-    if (values < 0).any():
-        raise ParameterError(f"[gains].{key} must be >= 0, got {values.tolist()}")
+def _all_in_range(values, section, key, param=""):
+    """A list whose every entry is within the range of ``param`` (by default the key's)."""
+    param = param or key
+    if not all(float(x) in PARAMETER_RANGES[param] for x in values):
+        raise ParameterError(f"[{section}].{key} must be {PARAMETER_RANGES[param].text}, got {values.tolist()}")
     return values
 
 

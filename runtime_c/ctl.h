@@ -76,14 +76,23 @@ typedef enum { FBM_EXIT(CTL_EXIT_ITEM) CTL_EXIT_COUNT } ctl_exit_t;
 #define CTL_HEALTH_ZERO_TORQUE  0x10u /* faults lasted longer than max_hold_steps */
 #define CTL_HEALTH_INSIDE       0x20u /* inside the neighbourhood */
 
-/* The bounds of the control period (s): below CTL_DT_MIN a step's time loses its resolution,
- * above CTL_DT_MAX the laws are sampled too coarsely. codegen/scenario.py has the same values. */
-#define CTL_DT_MIN 1e-6
-#define CTL_DT_MAX 0.1
+/* The range of a run parameter: FBM_RANGE_<PARAM> of the generated header (codegen/contract.py
+ * writes it, for this parser and the Python validator alike). Each bound is FBM_BOUND_NONE,
+ * FBM_BOUND_INCL or FBM_BOUND_EXCL; text is what a value must be, for the messages. */
+typedef struct {
+    int lo_kind;
+    double lo;
+    int hi_kind;
+    double hi;
+    const char *text;
+} ctl_range_t;
+
+/* 1 when x is finite and within the range, else 0. */
+int ctl_in_range(const ctl_range_t *range, double x);
 
 /* The parameter table, checked by ctl_params_check at ctl_init. Units SI. */
 typedef struct {
-    double dt;                   /* s, control period, [CTL_DT_MIN, CTL_DT_MAX] */
+    double dt;                   /* s, control period, FBM_RANGE_DT */
     double duration;             /* s, quintic motion time T, > 0 */
     double kp[6];                /* 1/s^2, resolved acceleration K_p over [v; w], >= 0 */
     double kd[6];                /* 1/s, K_d, >= 0 */

@@ -314,9 +314,6 @@ typedef enum {
 
 typedef enum { T_NAME, T_REAL, T_INT, T_ENUM } key_type_t;
 
-/* Bound of a range: none, inclusive or exclusive. */
-typedef enum { B_NONE = 0, B_INCL, B_EXCL } bound_t;
-
 typedef struct {
     const char *name;
     int value;
@@ -326,12 +323,10 @@ typedef struct {
     const char *name;
     key_type_t type;
     size_t count;                      /* number of values */
-    bound_t lo_kind, hi_kind;          /* T_REAL */
-    double lo, hi;
-    long ilo, ihi;                     /* T_INT, inclusive */
+    ctl_range_t range;                 /* T_REAL, T_INT: the generated header's FBM_RANGE_<KEY>;
+                                          its text is what a value must be, for the messages */
     const enum_name_t *names;          /* T_ENUM */
     size_t n_names;
-    const char *expect;                /* what a value must be, for the messages */
 } key_def_t;
 
 #define MODE_NAME_ITEM(mode, term, name) {name, FBM_MODE_##mode},
@@ -350,72 +345,72 @@ static const enum_name_t DAMPING_NAMES[] = {FBM_DAMPING(DAMP_ITEM)};
 #undef DAMP_ITEM
 
 #define NNAMES(a) (sizeof(a) / sizeof((a)[0]))
-#define PARAMS_STR_(x) #x
-#define PARAMS_STR(x) PARAMS_STR_(x)
-#define REAL(nm, cnt, lk, l, hk, h, ex) {nm, T_REAL, cnt, lk, hk, l, h, 0, 0, NULL, 0u, ex}
-#define INT(nm, l, h, ex) {nm, T_INT, 1u, B_NONE, B_NONE, 0.0, 0.0, l, h, NULL, 0u, ex}
-#define ENUM(nm, tab) {nm, T_ENUM, 1u, B_NONE, B_NONE, 0.0, 0.0, 0, 0, tab, NNAMES(tab), NULL}
+/* A key of cnt numbers in the range FBM_RANGE_<RANGE> of the generated header (codegen/contract.py,
+ * PARAMETER_RANGES, which the Python validator reads too). */
+#define REAL(nm, cnt, RANGE) {nm, T_REAL, cnt, FBM_RANGE_##RANGE, NULL, 0u}
+#define INT(nm, RANGE) {nm, T_INT, 1u, FBM_RANGE_##RANGE, NULL, 0u}
+#define NO_RANGE(text) {FBM_BOUND_NONE, 0.0, FBM_BOUND_NONE, 0.0, text}
+#define ENUM(nm, tab) {nm, T_ENUM, 1u, NO_RANGE(NULL), tab, NNAMES(tab)}
 
 static const key_def_t KEYS[] = {
-    {"model", T_NAME, 1u, B_NONE, B_NONE, 0.0, 0.0, 0, 0, NULL, 0u, FBM_MODEL_NAME},
-    REAL("dt", 1u, B_INCL, CTL_DT_MIN, B_INCL, CTL_DT_MAX, "in [1e-6, 0.1] s"),
-    REAL("duration", 1u, B_EXCL, 0.0, B_INCL, 1e4, "in (0, 1e4] s"),
-    REAL("rest", 1u, B_INCL, 0.0, B_INCL, 1e4, "in [0, 1e4] s"),
-    REAL("kp", 6u, B_INCL, 0.0, B_NONE, 0.0, ">= 0"),
-    REAL("kd", 6u, B_INCL, 0.0, B_NONE, 0.0, ">= 0"),
-    REAL("kvs", (size_t)FBM_NB, B_INCL, 0.0, B_NONE, 0.0, ">= 0"),
-    REAL("kmc", (size_t)FBM_NMOM, B_INCL, 0.0, B_NONE, 0.0, ">= 0"),
+    {"model", T_NAME, 1u, NO_RANGE(FBM_MODEL_NAME), NULL, 0u},
+    REAL("dt", 1u, DT),
+    REAL("duration", 1u, DURATION),
+    REAL("rest", 1u, REST),
+    REAL("kp", 6u, KP),
+    REAL("kd", 6u, KD),
+    REAL("kvs", (size_t)FBM_NB, KVS),
+    REAL("kmc", (size_t)FBM_NMOM, KMC),
     ENUM("inside_mode", MODE_NAMES),
     ENUM("enter", ENTER_NAMES),
     ENUM("exit", EXIT_NAMES),
-    REAL("a_max", 1u, B_EXCL, 0.0, B_NONE, 0.0, "> 0"),
-    REAL("d_max", 1u, B_EXCL, 0.0, B_NONE, 0.0, "> 0"),
-    REAL("t_in", 1u, B_INCL, 0.0, B_NONE, 0.0, ">= 0 s"),
-    REAL("t_out", 1u, B_NONE, 0.0, B_NONE, 0.0, "> t_in"), /* checked after all keys */
-    INT("reparameterize", 0, 1, "0 or 1"),
-    INT("replan", 0, 1, "0 or 1"),
-    REAL("max_deflection", 1u, B_EXCL, 0.0, B_NONE, 0.0, "> 0"),
-    REAL("max_rate", 1u, B_EXCL, 0.0, B_NONE, 0.0, "> 0"),
-    INT("max_hold_steps", 0, 1000000, "in [0, 1000000]"),
-    REAL("plant_max_deflection", 1u, B_EXCL, 0.0, B_NONE, 0.0, "> 0"),
-    REAL("plant_max_rate", 1u, B_EXCL, 0.0, B_NONE, 0.0, "> 0"),
-    REAL("initial_deflection", (size_t)FBM_NB, B_NONE, 0.0, B_NONE, 0.0,
-         "with |x| < plant_max_deflection"), /* checked after all keys */
-    INT("max_entries", 1, 1000000, "in [1, 1000000]"),
-    REAL("kl", 1u, B_INCL, 0.0, B_NONE, 0.0, ">= 0 (1/s)"),
+    REAL("a_max", 1u, A_MAX),
+    REAL("d_max", 1u, D_MAX),
+    REAL("t_in", 1u, T_IN),
+    REAL("t_out", 1u, T_OUT), /* checked after all keys */
+    INT("reparameterize", REPARAMETERIZE),
+    INT("replan", REPLAN),
+    REAL("max_deflection", 1u, MAX_DEFLECTION),
+    REAL("max_rate", 1u, MAX_RATE),
+    INT("max_hold_steps", MAX_HOLD_STEPS),
+    REAL("plant_max_deflection", 1u, PLANT_MAX_DEFLECTION),
+    REAL("plant_max_rate", 1u, PLANT_MAX_RATE),
+    REAL("initial_deflection", (size_t)FBM_NB, INITIAL_DEFLECTION), /* checked after all keys */
+    INT("max_entries", MAX_ENTRIES),
+    REAL("kl", 1u, KL),
     ENUM("self_motion_damping", DAMPING_NAMES),
-    REAL("margin_in", 1u, B_EXCL, 0.0, B_INCL, 1.0, "in (0, 1]"),
-    REAL("margin_out", 1u, B_EXCL, 0.0, B_INCL, 1.0, "in [margin_in, 1]"), /* checked after all keys */
+    REAL("margin_in", 1u, MARGIN_IN),
+    REAL("margin_out", 1u, MARGIN_OUT), /* checked after all keys */
     ENUM("outside_mode", MODE_NAMES),
-    REAL("sr_eps", 1u, B_INCL, 0.0, B_NONE, 0.0, ">= 0 (times the margin at the start)"),
-    REAL("sr_lambda", 1u, B_INCL, 0.0, B_NONE, 0.0, ">= 0 (times the margin at the start)"),
-    REAL("sr_h", 1u, B_INCL, 0.0, B_INCL, 1.0, "in [0, 1]"),
-    INT("retime", 0, 1, "0 or 1"),
-    REAL("retime_margin", 1u, B_EXCL, 0.0, B_NONE, 0.0, "> 0 (times the margin at the start)"),
-    REAL("retime_min_rate", 1u, B_EXCL, 0.0, B_INCL, 1.0, "in (0, 1]"),
-    REAL("retime_time", 1u, B_EXCL, 0.0, B_NONE, 0.0, "> 0 s"),
-    REAL("path_direction", 3u, B_INCL, -1.0, B_INCL, 1.0, "in [-1, 1], together a unit vector"),
-    REAL("path_length", 1u, B_EXCL, 0.0, B_INCL, 1e3, "in (0, 1e3] m"),
-    REAL("initial_arm", (size_t)FBM_NA, B_INCL, -1e3, B_INCL, 1e3, "in [-1e3, 1e3] (rad or m)"),
-    INT("log_every", 0, 1000000, "in [0, 1000000]"),
+    REAL("sr_eps", 1u, SR_EPS),
+    REAL("sr_lambda", 1u, SR_LAMBDA),
+    REAL("sr_h", 1u, SR_H),
+    INT("retime", RETIME),
+    REAL("retime_margin", 1u, RETIME_MARGIN),
+    REAL("retime_min_rate", 1u, RETIME_MIN_RATE),
+    REAL("retime_time", 1u, RETIME_TIME),
+    REAL("path_direction", 3u, PATH_DIRECTION),
+    REAL("path_length", 1u, PATH_LENGTH),
+    REAL("initial_arm", (size_t)FBM_NA, INITIAL_ARM),
+    INT("log_every", LOG_EVERY),
     /* the plant and the sensors (plant.h, sensors.h) */
-    REAL("plant_mass_scale", (size_t)FBM_NV, B_INCL, 0.1, B_INCL, 10.0, "in [0.1, 10]"),
-    REAL("plant_com_offset", (size_t)(3 * FBM_NV), B_INCL, -10.0, B_INCL, 10.0, "in [-10, 10] m"),
-    REAL("plant_inertia_scale", (size_t)FBM_NV, B_INCL, 0.1, B_INCL, 10.0, "in [0.1, 10]"),
-    REAL("plant_payload", 1u, B_INCL, 0.0, B_INCL, 1e5, "in [0, 1e5] kg"),
-    REAL("plant_stiffness_scale", (size_t)FBM_NB, B_INCL, 0.1, B_INCL, 10.0, "in [0.1, 10]"),
-    REAL("plant_damping_scale", (size_t)FBM_NB, B_INCL, 0.0, B_INCL, 10.0, "in [0, 10]"),
-    REAL("plant_joint_damping_scale", (size_t)FBM_NA, B_INCL, 0.0, B_INCL, 10.0, "in [0, 10]"),
-    INT("sensor_seed", 0, 999999999, "in [0, 999999999]"),
-    REAL("sensor_base_quantum", 1u, B_INCL, 0.0, B_INCL, 1.0, "in [0, 1]"),
-    REAL("sensor_base_noise", 1u, B_INCL, 0.0, B_INCL, 1.0, "in [0, 1]"),
-    REAL("sensor_base_rate_quantum", 1u, B_INCL, 0.0, B_INCL, 1.0, "in [0, 1]"),
-    REAL("sensor_base_rate_noise", 1u, B_INCL, 0.0, B_INCL, 1.0, "in [0, 1]"),
-    REAL("sensor_rate_quantum", 1u, B_INCL, 0.0, B_INCL, 1.0, "in [0, 1]"),
-    REAL("sensor_rate_noise", 1u, B_INCL, 0.0, B_INCL, 1.0, "in [0, 1]"),
-    INT("sensor_base_delay", 0, SENSOR_MAX_DELAY, "in [0, " PARAMS_STR(SENSOR_MAX_DELAY) "] steps"),
-    REAL("torque_quantum", 1u, B_INCL, 0.0, B_INCL, 1.0, "in [0, 1] (times the torque limit)"),
-    REAL("torque_bias", (size_t)FBM_NA, B_INCL, -1.0, B_INCL, 1.0, "in [-1, 1] (times the torque limit)"),
+    REAL("plant_mass_scale", (size_t)FBM_NV, PLANT_MASS_SCALE),
+    REAL("plant_com_offset", (size_t)(3 * FBM_NV), PLANT_COM_OFFSET),
+    REAL("plant_inertia_scale", (size_t)FBM_NV, PLANT_INERTIA_SCALE),
+    REAL("plant_payload", 1u, PLANT_PAYLOAD),
+    REAL("plant_stiffness_scale", (size_t)FBM_NB, PLANT_STIFFNESS_SCALE),
+    REAL("plant_damping_scale", (size_t)FBM_NB, PLANT_DAMPING_SCALE),
+    REAL("plant_joint_damping_scale", (size_t)FBM_NA, PLANT_JOINT_DAMPING_SCALE),
+    INT("sensor_seed", SENSOR_SEED),
+    REAL("sensor_base_quantum", 1u, SENSOR_BASE_QUANTUM),
+    REAL("sensor_base_noise", 1u, SENSOR_BASE_NOISE),
+    REAL("sensor_base_rate_quantum", 1u, SENSOR_BASE_RATE_QUANTUM),
+    REAL("sensor_base_rate_noise", 1u, SENSOR_BASE_RATE_NOISE),
+    REAL("sensor_rate_quantum", 1u, SENSOR_RATE_QUANTUM),
+    REAL("sensor_rate_noise", 1u, SENSOR_RATE_NOISE),
+    INT("sensor_base_delay", SENSOR_BASE_DELAY),
+    REAL("torque_quantum", 1u, TORQUE_QUANTUM),
+    REAL("torque_bias", (size_t)FBM_NA, TORQUE_BIAS),
 };
 
 #undef REAL
@@ -510,22 +505,6 @@ static int find_key(span_t key, key_id_t *id)
         }
     }
     return 0;
-}
-
-static int in_range(const key_def_t *k, double x)
-{
-    int ok = 1;
-    if (k->lo_kind == B_INCL) {
-        ok = ok && x >= k->lo;
-    } else if (k->lo_kind == B_EXCL) {
-        ok = ok && x > k->lo;
-    }
-    if (k->hi_kind == B_INCL) {
-        ok = ok && x <= k->hi;
-    } else if (k->hi_kind == B_EXCL) {
-        ok = ok && x < k->hi;
-    }
-    return ok;
 }
 
 /* ---------------------------------------------------------------------------------------- */
@@ -635,7 +614,7 @@ static void msg_expectation(msg_t *m, const key_def_t *k)
 {
     size_t i;
     if (k->type != T_ENUM) {
-        msg_str(m, k->expect);
+        msg_str(m, k->range.text);
         return;
     }
     msg_str(m, "one of ");
@@ -669,15 +648,15 @@ static void msg_number(msg_t *m, size_t line, const key_def_t *k, size_t index, 
     } else if (st == NUM_RANGE) {
         msg_str(m, k->type == T_INT ? " has too many digits, expected an integer, "
                                     : " is outside the range of a normal double, expected ");
-        msg_str(m, k->expect);
+        msg_str(m, k->range.text);
         msg_str(m, "; got ");
     } else if (k->type == T_INT) {
         msg_str(m, " must be an integer, ");
-        msg_str(m, k->expect);
+        msg_str(m, k->range.text);
         msg_str(m, " (digits only); got ");
     } else {
         msg_str(m, " must be a decimal number ");
-        msg_str(m, k->expect);
+        msg_str(m, k->range.text);
         msg_str(m, " (like 1.5e-3; nan, inf and hex are refused); got ");
     }
     msg_quote(m, tok->p, tok->n);
@@ -688,7 +667,7 @@ static void msg_range(msg_t *m, size_t line, const key_def_t *k, size_t index, s
     msg_line(m, line);
     msg_value_ref(m, k, index);
     msg_str(m, " must be ");
-    msg_str(m, k->expect);
+    msg_str(m, k->range.text);
     msg_str(m, "; got ");
     msg_quote(m, tok.p, tok.n);
 }
@@ -760,7 +739,7 @@ static int parse_value(msg_t *m, size_t line, key_id_t id, span_t value, sil_par
             msg_number(m, line, k, 0u, &tok, st);
             return -1;
         }
-        if (v < k->ilo || v > k->ihi) {
+        if (!ctl_in_range(&k->range, (double)v)) {
             msg_range(m, line, k, 0u, tok);
             return -1;
         }
@@ -789,7 +768,7 @@ static int parse_value(msg_t *m, size_t line, key_id_t id, span_t value, sil_par
                 msg_number(m, line, k, i, &tok, st);
                 return -1;
             }
-            if (!in_range(k, vals[i])) {
+            if (!ctl_in_range(&k->range, vals[i])) {
                 msg_range(m, line, k, i, tok);
                 return -1;
             }
@@ -989,7 +968,7 @@ static int check_initial(msg_t *m, const sil_params_t *p, const parse_book_t *bo
     return 0;
 }
 
-/* The length of the run: dt at most the motion, at most SIL_MAX_STEPS steps, t_in before the end. */
+/* The length of the run: dt at most the motion, at most FBM_MAX_STEPS steps, t_in before the end. */
 static int check_run_length(msg_t *m, const sil_params_t *p, const parse_book_t *book)
 {
     const double end = p->ctl.duration + p->rest;
@@ -997,11 +976,12 @@ static int check_run_length(msg_t *m, const sil_params_t *p, const parse_book_t 
         msg_order(m, book, K_DT, K_DURATION, " must be <= ");
         return -1;
     }
-    if (!(end / p->ctl.dt <= SIL_MAX_STEPS)) {
+    if (!(end / p->ctl.dt <= FBM_MAX_STEPS)) {
         msg_line(m, book->seen[K_DT]);
         msg_str(m, "dt = ");
         msg_quote(m, book->values[K_DT].p, book->values[K_DT].n);
-        msg_str(m, " gives more than 100000000 steps over duration + rest; expected (duration + rest) / dt <= 1e8");
+        msg_str(m, " gives more than " FBM_MAX_STEPS_TEXT " steps over duration + rest; expected (duration + rest) / dt <= "
+                   FBM_MAX_STEPS_TEXT);
         return -1;
     }
     if (!(p->ctl.t_in < end)) {

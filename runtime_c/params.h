@@ -2,69 +2,71 @@
  * Every key is required exactly once; unknown, duplicated, malformed or out-of-range entries
  * are refused with a message that names the line, the key and what was expected.
  *
- * Keys (values are decimal numbers unless said otherwise; lists are space-separated):
+ * Keys (values are decimal numbers unless said otherwise; lists are space-separated). The range
+ * of each is FBM_RANGE_<KEY> of the generated <model>_model.h (FBM_RANGE_<KEY>_TEXT says it in
+ * the words of the messages), written from codegen/contract.py's PARAMETER_RANGES, the table the
+ * Python validator (codegen/scenario.py) reads too; what follows gives the meaning and the unit.
  *   model                 name; must equal FBM_MODEL_NAME (the model this binary was built for)
- *   dt                    s, control and integration step, [1e-6, 0.1], <= duration
- *   duration              s, quintic motion time, (0, 1e4]
- *   rest                  s, time at rest after the motion, [0, 1e4]; the run has
- *                         (duration + rest) / dt <= SIL_MAX_STEPS steps
- *   kp                    6 numbers >= 0 (1/s^2)
- *   kd                    6 numbers >= 0 (1/s)
- *   kvs                   FBM_NB numbers >= 0
- *   kmc                   FBM_NMOM numbers >= 0
+ *   dt                    s, control and integration step, <= duration
+ *   duration              s, quintic motion time
+ *   rest                  s, time at rest after the motion; the run has
+ *                         (duration + rest) / dt <= FBM_MAX_STEPS steps
+ *   kp                    6 numbers (1/s^2)
+ *   kd                    6 numbers (1/s)
+ *   kvs                   FBM_NB numbers
+ *   kmc                   FBM_NMOM numbers
  *   inside_mode           a mode of FBM_MODES: vs | vs_off | mc | sr
  *   enter                 never | base_accel | det_below | time | margin_below
  *   exit                  never | det_above | time | margin_above
- *   a_max                 > 0
- *   d_max                 > 0
- *   t_in                  >= 0, < duration + rest (the end of the run)
+ *   a_max, d_max          the thresholds of enter = base_accel and det_below, exit = det_above
+ *   t_in                  s, before duration + rest (the end of the run)
  *   t_out                 > t_in
- *   reparameterize        0 | 1
+ *   reparameterize        0 | 1 (an integer)
  *   replan                0 | 1
- *   max_deflection        > 0, the controller's input guard, >= plant_max_deflection
- *   max_rate              > 0, the controller's input guard, >= plant_max_rate
- *   max_hold_steps        integer in [0, 1000000]
- *   plant_max_deflection  > 0, breakdown bound of the simulated plant
- *   plant_max_rate        > 0, breakdown bound of the simulated plant
+ *   max_deflection        the controller's input guard, >= plant_max_deflection
+ *   max_rate              the controller's input guard, >= plant_max_rate
+ *   max_hold_steps        integer, steps a faulty input may hold the last good torque
+ *   plant_max_deflection  breakdown bound of the simulated plant
+ *   plant_max_rate        breakdown bound of the simulated plant
  *   initial_deflection    FBM_NB numbers, q_b - q_rest at t = 0, each |.| < plant_max_deflection
  *                         and < max_deflection
- *   max_entries           integer in [1, 1000000], times the neighbourhood may be entered
- *   kl                    >= 0 (1/s), the VS law's self-motion damping K_L
+ *   max_entries           integer, times the neighbourhood may be entered
+ *   kl                    1/s, the VS law's self-motion damping K_L
  *   self_motion_damping   never | after_exit | always: when K_L acts
- *   margin_in             in (0, 1], the reaction margin that enters the neighbourhood
- *   margin_out            in [margin_in, 1], the reaction margin that leaves it
+ *   margin_in             the reaction margin that enters the neighbourhood
+ *   margin_out            >= margin_in, the reaction margin that leaves it
  *   outside_mode          a mode (as inside_mode): the law outside the neighbourhood
- *   sr_eps                >= 0, the SR law's damping threshold, times the margin at the start
- *   sr_lambda             >= 0, the SR law's largest damping, times the margin at the start
- *   sr_h                  in [0, 1], the weight of Hdot_bm qdot in the SR law's reaction
+ *   sr_eps                the SR law's damping threshold, times the margin at the start
+ *   sr_lambda             the SR law's largest damping, times the margin at the start
+ *   sr_h                  the weight of Hdot_bm qdot in the SR law's reaction
  *   retime                0 | 1, the path-timing slack (needs enter = never)
- *   retime_margin         > 0, the margin below which the path slows, times the margin at the start
- *   retime_min_rate       in (0, 1], the path's rate where the margin vanishes
- *   retime_time           > 0 s, the time constant of the rate's lag
+ *   retime_margin         the margin below which the path slows, times the margin at the start
+ *   retime_min_rate       the path's rate where the margin vanishes
+ *   retime_time           s, the time constant of the rate's lag
  *   path_direction        3 numbers, the unit direction of the tip path (world frame)
- *   path_length           in (0, 1e3] m, the length of the path from the tip's start
+ *   path_length           m, the length of the path from the tip's start
  *   initial_arm           FBM_NA numbers, the actuated joints at t = 0 (rad or m)
- *   log_every             integer in [0, 1000000]: the CSV gets every N-th step and the last
+ *   log_every             integer: the CSV gets every N-th step and the last
  *                         one (1: every step; 0: no rows, the JSON metrics only)
  * The plant and the sensors (plant.h, sensors.h; the nominal plant and no sensor model are the
  * values 1 for every scale and 0 for everything else):
- *   plant_mass_scale      FBM_NV numbers in [0.1, 10], each body's mass over the URDF's
- *   plant_com_offset      3 FBM_NV numbers in [-10, 10] m, each body's centre of mass moved (x y z)
- *   plant_inertia_scale   FBM_NV numbers in [0.1, 10], each body's inertia about its centre of mass
- *   plant_payload         in [0, 1e5] kg, a point mass at the end-effector frame
- *   plant_stiffness_scale FBM_NB numbers in [0.1, 10], of the base stiffness
- *   plant_damping_scale   FBM_NB numbers in [0, 10], of the base damping
- *   plant_joint_damping_scale FBM_NA numbers in [0, 10], of the joint damping D_m
- *   sensor_seed           integer in [0, 999999999], the seed of the measurement noise
- *   sensor_base_quantum   in [0, 1], resolution of q_b (m or rad; 0: none)
- *   sensor_base_noise     in [0, 1], standard deviation of the noise on q_b
- *   sensor_base_rate_quantum in [0, 1], resolution of v_b
- *   sensor_base_rate_noise in [0, 1], standard deviation of the noise on v_b
- *   sensor_rate_quantum   in [0, 1], resolution of the joint rates
- *   sensor_rate_noise     in [0, 1], standard deviation of the noise on the joint rates
- *   sensor_base_delay     integer in [0, SENSOR_MAX_DELAY], steps the base measurement lags
- *   torque_quantum        in [0, 1], resolution of the applied torque, times each limit
- *   torque_bias           FBM_NA numbers in [-1, 1], offset of the applied torque, times each limit
+ *   plant_mass_scale      FBM_NV numbers, each body's mass over the URDF's
+ *   plant_com_offset      3 FBM_NV numbers (m), each body's centre of mass moved (x y z)
+ *   plant_inertia_scale   FBM_NV numbers, each body's inertia about its centre of mass
+ *   plant_payload         kg, a point mass at the end-effector frame
+ *   plant_stiffness_scale FBM_NB numbers, of the base stiffness
+ *   plant_damping_scale   FBM_NB numbers, of the base damping
+ *   plant_joint_damping_scale FBM_NA numbers, of the joint damping D_m
+ *   sensor_seed           integer, the seed of the measurement noise
+ *   sensor_base_quantum   resolution of q_b (m or rad; 0: none)
+ *   sensor_base_noise     standard deviation of the noise on q_b
+ *   sensor_base_rate_quantum resolution of v_b
+ *   sensor_base_rate_noise standard deviation of the noise on v_b
+ *   sensor_rate_quantum   resolution of the joint rates
+ *   sensor_rate_noise     standard deviation of the noise on the joint rates
+ *   sensor_base_delay     integer, steps the base measurement lags
+ *   torque_quantum        resolution of the applied torque, times each limit
+ *   torque_bias           FBM_NA numbers, offset of the applied torque, times each limit
  *
  * Details of the syntax (as implemented by params.c):
  *   - Keys are case-sensitive and may appear in any order. Spaces and tabs around the key, the
@@ -89,7 +91,8 @@
  * plant_max_deflection and < max_deflection, max_deflection >= plant_max_deflection, max_rate
  * >= plant_max_rate (the controller's guard would otherwise refuse, as a sensor fault, a state
  * the plant survives); then ctl_params_check (e.g. reparameterize = 1 needs inside_mode = mc).
- * codegen/scenario.py checks the same bounds (tests/test_limits.py runs both on one table).
+ * codegen/scenario.py checks the same ranges and the same two-key rules (tests/test_limits.py
+ * runs both on one table of cases).
  * Every message is one line; it starts with "line N: " when it concerns a line, and names the
  * key and what was expected, e.g. "line 7: kp expects 6 values, got 5". Text quoted from the
  * file is cut at 40 characters and shows non-printable bytes as '?'.
@@ -106,9 +109,6 @@
 #ifdef __cplusplus
 extern "C" {
 #endif
-
-/* The most control steps of a run, (duration + rest) / dt (codegen/scenario.py: MAX_STEPS). */
-#define SIL_MAX_STEPS 1e8
 
 typedef struct {
     ctl_params_t ctl;

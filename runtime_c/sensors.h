@@ -17,10 +17,11 @@
 
 #include "fbm_model.h"
 
-#define SENSOR_MAX_DELAY 100            /* steps of base_delay */
+/* The longest delay of the base measurement (steps): the top of FBM_RANGE_SENSOR_BASE_DELAY. */
+#define SENSOR_MAX_DELAY FBM_RANGE_SENSOR_BASE_DELAY_HI
 
 typedef struct {
-    int seed;                            /* seed of the noise, [0, 999999999] */
+    int seed;                            /* seed of the noise, FBM_RANGE_SENSOR_SEED */
     double base_quantum;                 /* m or rad, resolution of q_b (0: none) */
     double base_noise;                   /* m or rad, standard deviation of the noise on q_b */
     double base_rate_quantum;            /* m/s or rad/s, resolution of v_b */

@@ -113,7 +113,7 @@ static int n_columns(void)
     return n;
 }
 
-/* The control steps after t = 0 (the parser bounds (duration + rest) / dt by SIL_MAX_STEPS). */
+/* The control steps after t = 0 (the parser bounds (duration + rest) / dt by FBM_MAX_STEPS). */
 static unsigned long n_steps(const sil_params_t *p)
 {
     return (unsigned long)floor((p->ctl.duration + p->rest) / p->ctl.dt + 0.5);

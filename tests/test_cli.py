@@ -191,7 +191,7 @@ def _scenario(models, name, **changes):
 
 
 @pytest.mark.parametrize("changes,needle", [
-    ({"dt": "1e-19"}, "[motion].dt must be >= 1e-06"),
+    ({"dt": "1e-19"}, "[motion].dt must be in [1e-6, 0.1] s"),
     ({"duration": "0.05", "dt": "0.06", "t_in": "0.0", "t_out": "0.5"}, "is longer than the motion"),
     ({"t_in": "5.0", "t_out": "6.0"}, "is not before the end of the run"),
     ({"deflection": "[0.2]"}, "[initial].deflection must be smaller than"),

@@ -83,14 +83,18 @@ def _toml_place(doc, key):
     return next((section, key) for section, table in doc.items() if isinstance(table, dict) and key in table)
 
 
-def _python_accepts(scenario, changes):
-    doc = tomllib.loads(scenario.path.read_text())
-    doc = copy.deepcopy(doc)
+def _with(scenario, changes):
+    """The scenario's TOML document with ``changes`` (by parameter key)."""
+    doc = copy.deepcopy(tomllib.loads(scenario.path.read_text()))
     for key, value in changes.items():
         section, name = _toml_place(doc, key)
         doc[section][name] = value
+    return doc
+
+
+def _python_accepts(scenario, changes):
     try:
-        validate_scenario(scenario.model, scenario.path, doc)
+        validate_scenario(scenario.model, scenario.path, _with(scenario, changes))
     except ModelError:
         return False
     return True
@@ -119,3 +123,73 @@ def test_python_and_c_agree_on_the_bounds(changes, accepted, tmp_path):
     assert scenario_path(BASE) == scenario.path
     assert _python_accepts(scenario, changes) == accepted, "Python"
     assert _c_accepts(sil, scenario, changes, tmp_path / "case.params") == accepted, "C"
+
+
+_CHECK_DT = r"""
+#include <stdio.h>
+#include <stdlib.h>
+#include "ctl.h"
+int main(int argc, char **argv)
+{
+    ctl_params_t p;
+    const char *what = NULL;
+    int status;
+    ctl_params_default(&p);
+    p.duration = 1.0;
+    p.dt = argc > 1 ? strtod(argv[1], NULL) : 1e-3;
+    status = (int)ctl_params_check(&p, &what);
+    printf("%d %s\n", status, what ? what : "");
+    return 0;
+}
+"""
+
+
+def _c_check_dt(tmp_path, header_dir, dt):
+    """``ctl_params_check`` of the default table with ``dt``, compiled against ``header_dir``'s
+    planar3_model.h: (status, message)."""
+    from codegen.paths import REPO_ROOT
+
+    main, exe = tmp_path / "check_dt.c", tmp_path / f"check_dt_{header_dir.parent.name}"
+    main.write_text(_CHECK_DT)
+    subprocess.run(["cc", "-std=c99", "-DFBM_MODEL_HEADER=\"planar3_model.h\"", f"-I{header_dir}",
+                    f"-I{REPO_ROOT / 'runtime_c'}", str(main), str(REPO_ROOT / "runtime_c" / "ctl_params.c"),
+                    "-o", str(exe), "-lm"], check=True, capture_output=True)
+    status, _, message = subprocess.run([str(exe), repr(dt)], capture_output=True, text=True,
+                                        check=True).stdout.strip().partition(" ")
+    return int(status), message
+
+
+def test_a_range_is_one_edit_in_python_plus_regeneration(tmp_path, monkeypatch):
+    # The top of dt's range lowered to 0.05 s in codegen/contract.py alone: the Python validator
+    # and the C compiled against the regenerated header both refuse dt = 0.07 s with the same
+    # words, and both still take 0.04 s; the shipped header, the control, still takes 0.07 s.
+    from codegen import contract
+    from codegen.contract import STATUSES, Range
+    from codegen.emit.generate import generate
+    from codegen.paths import generated_dir
+
+    status = {name: value for name, value, _ in STATUSES}
+    scenario = load_scenario(BASE)
+    assert _c_check_dt(tmp_path, generated_dir("planar3"), 0.07) == (status["OK"], "")
+    monkeypatch.setitem(contract.PARAMETER_RANGES, "dt", Range(1e-6, 0.05, unit="s"))
+    other = generate("planar3", destination=tmp_path / "other" / "planar3")
+    assert _c_check_dt(tmp_path, other, 0.07) == (status["ERR_PARAMS"], "dt must be in [1e-6, 0.05] s")
+    assert _c_check_dt(tmp_path, other, 0.04) == (status["OK"], "")
+    assert not _python_accepts(scenario, {"dt": 0.07}) and _python_accepts(scenario, {"dt": 0.04})
+    with pytest.raises(ModelError, match=r"\[motion\]\.dt must be in \[1e-6, 0\.05\] s"):
+        validate_scenario(scenario.model, scenario.path, _with(scenario, {"dt": 0.07}))
+
+
+def test_every_bounded_key_of_the_c_parser_takes_its_own_range_from_the_contract():
+    # runtime_c/params.c names a range per key (REAL("dt", 1u, DT) reads FBM_RANGE_DT); a key
+    # given another key's range, or a range in the contract that no key reads, is a copy gone stale.
+    import re
+
+    from codegen.contract import PARAMETER_RANGES
+    from codegen.paths import REPO_ROOT
+
+    source = (REPO_ROOT / "runtime_c" / "params.c").read_text()
+    rows = re.findall(r'^\s*(?:REAL\("(\w+)", [^\n]*?, (\w+)\)|INT\("(\w+)", (\w+)\))', source, re.M)
+    keys = {(real or integer): (r1 or r2) for real, r1, integer, r2 in rows}
+    assert keys and all(rng == key.upper() for key, rng in keys.items()), keys
+    assert set(keys) == set(PARAMETER_RANGES)

@@ -13,7 +13,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from codegen.contract import plant_slices
+from codegen.contract import PARAMETER_RANGES, plant_slices
 from codegen.emit.compiled import load_compiled
 from codegen.errors import ModelError
 from codegen.paths import BUILD_DIR
@@ -128,20 +128,20 @@ def test_the_same_seed_gives_the_same_log(planar3, tmp_path):
     assert log_of(7, "a") != log_of(8, "c")
 
 
-def _outside(low, high, integer):
+def _outside(low, integer):
     """A value just below a key's range."""
     return low - 1 if integer else low - 0.5
 
 
-@pytest.mark.parametrize("param, section, key, low, high, integer, expect", _RUNTIME_KEYS, ids=[k[0] for k in _RUNTIME_KEYS])
-def test_scenario_and_parameter_file_refuse_the_same_values(planar3, tmp_path, param, section, key, low, high,
-                                                            integer, expect):
+@pytest.mark.parametrize("param, section, key, integer", _RUNTIME_KEYS, ids=[k[0] for k in _RUNTIME_KEYS])
+def test_scenario_and_parameter_file_refuse_the_same_values(planar3, tmp_path, param, section, key, integer):
+    low, expect = PARAMETER_RANGES[param].low, PARAMETER_RANGES[param].text
     base = load_scenario("planar3/slow_vs")
     bad = np.array(base.params[param], float)
     if bad.ndim:
-        bad[-1] = _outside(low, high, integer)
+        bad[-1] = _outside(low, integer)
     else:
-        bad = _outside(low, high, integer)
+        bad = _outside(low, integer)
     with pytest.raises(ModelError) as e:
         base.with_params("bad", **{param: bad})
     assert f"[{section}].{key}" in str(e.value) and f"must be {expect}" in str(e.value), str(e.value)

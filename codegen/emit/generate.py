@@ -29,7 +29,7 @@ import casadi as ca
 import pinocchio as pin
 
 from .. import __version__
-from ..contract import c_macros, input_layout, output_layout
+from ..contract import MAX_STEPS, PARAMETER_RANGES, c_macros, input_layout, output_layout
 from ..derive import derive_model
 from ..derive.control import __doc__ as CONTROL_CONVENTIONS
 from ..derive.symbolic import __doc__ as CONVENTIONS
@@ -180,6 +180,9 @@ def manifest(model, functions, digest, work, code):
             "inputs": [{"name": n, "size": s} for n, s in input_layout(model)],
             "outputs": [{"name": n, "size": s} for n, s in output_layout(model)],
         },
+        "parameter_ranges": {param: {"low": r.low, "high": r.high, "low_open": r.low_open, "text": r.text}
+                             for param, r in PARAMETER_RANGES.items()},
+        "max_steps": MAX_STEPS,
         "conventions": " ".join(CONVENTIONS.split()),
         "control_conventions": " ".join(CONTROL_CONVENTIONS.split()),
         "functions": [_function_entry(f, work) for f in functions.values()],

@@ -949,7 +949,7 @@ static void test_run_length_and_guards(void)
         (void)snprintf(g_value[K_DT], sizeof g_value[0], "1e-4");
         len = render(g_text, sizeof g_text, &r);
         (void)expect_fail("run length: 2e8 steps", g_text, len,
-                          "dt = '1e-4' gives more than 100000000 steps over duration + rest");
+                          "dt = '1e-4' gives more than 1e8 steps over duration + rest");
         (void)snprintf(g_value[K_DT], sizeof g_value[0], "2e-4");
         len = render(g_text, sizeof g_text, &r);
         (void)expect_ok("run length: 1e8 steps exactly", g_text, len, NULL);
