@@ -297,3 +297,25 @@ def test_an_existing_cluster_started_as_docs_campaigns_says_gives_the_same_runs(
         for key in a.index:
             if key not in TIMED:
                 assert np.array_equal(np.asarray(a[key]), np.asarray(b[key])), (a["run"], key)
+
+
+def test_the_map_joints_are_the_model_folders_choice(tmp_path):
+    # Named in the model folder's singularity_map.toml, else the last two actuated joints; a file
+    # that names anything else is refused with what was expected.
+    import dataclasses
+
+    from codegen.errors import ModelFileError
+    from codegen.model import load_model
+    from codegen.sim.singmap import MAP_FILE, map_joints
+
+    model = load_model("planar3")
+    assert map_joints(model) == (("joint2", "joint3"), [2, 3])
+    moved = dataclasses.replace(model, model_file=tmp_path / "model.toml")
+    assert map_joints(moved) == (model.actuated_joints[-2:], [model.k + model.n - 2, model.k + model.n - 1])
+    for text in ('joints = ["joint1", "joint1"]', 'joints = ["joint1", "base_x"]', 'joints = ["joint1"]',
+                 'joint = ["joint1", "joint2"]', "joints = ["):
+        (tmp_path / MAP_FILE).write_text(text + "\n")
+        with pytest.raises(ModelFileError, match=MAP_FILE):
+            map_joints(moved)
+    (tmp_path / MAP_FILE).write_text('joints = ["joint3", "joint1"]\n')
+    assert map_joints(moved) == (("joint3", "joint1"), [3, 1])

@@ -7,19 +7,20 @@ Dask engine (:mod:`codegen.sim.engine`).
 from __future__ import annotations
 
 import functools
+import tomllib
 from pathlib import Path
 
 import numpy as np
 
 from ..emit.atomic import save_figure, write_file
+from ..errors import ModelFileError
 from ..model import load_model
-from ..paths import OUT_DIR
+from ..paths import OUT_DIR, relative
 from .engine import run_tasks
 
-#: Per model, the two actuated joints of the map: the planar arm's elbow and wrist; the SFA's
-#: shoulder and elbow pitch (the joints the paper's tip path moves most). A model not listed
-#: gets its last two actuated joints.
-MAP_JOINTS = {"planar3": ("joint2", "joint3"), "jemrms_sfa": ("sfa_shoulder_pitch", "sfa_elbow_pitch")}
+#: The file of a model folder that names the two actuated joints of its map (``joints = [a, b]``);
+#: without it the map takes the model's last two actuated joints.
+MAP_FILE = "singularity_map.toml"
 #: The outputs of ``measures`` kept (names of the generated function's outputs).
 MEASURES = ("detA", "hadamard", "margin")
 
@@ -41,8 +42,27 @@ def evaluate_batch(task):
 
 
 def map_joints(model):
-    """The two joints of a model's map and their indices in ``q_all``."""
-    names = MAP_JOINTS.get(model.name, model.actuated_joints[-2:])
+    """The two joints of a model's map (its :data:`MAP_FILE`, else its last two actuated joints)
+    and their indices in ``q_all``.
+
+    Raises
+    ------
+    ModelFileError
+        The file is not TOML, or ``joints`` is not two different actuated joints of the model.
+    """
+    path = model.model_file.parent / MAP_FILE
+    names = tuple(model.actuated_joints[-2:])
+    if path.is_file():
+        try:
+            doc = tomllib.loads(path.read_text(encoding="utf-8"))
+        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
+            raise ModelFileError(f"{relative(path)}: not a TOML file: {e}") from e
+        names = doc.get("joints")
+        if (set(doc) != {"joints"} or not isinstance(names, list) or len(names) != 2 or len(set(names)) != 2
+                or not set(names) <= set(model.actuated_joints)):
+            raise ModelFileError(f"{relative(path)}: expected only `joints = [a, b]`, two different actuated "
+                                 f"joints of {model.name} ({', '.join(model.actuated_joints)}); got {doc!r}")
+        names = tuple(names)
     return names, [model.k + model.actuated_joints.index(n) for n in names]
 
 
