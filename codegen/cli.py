@@ -141,17 +141,23 @@ def _cmd_simulate(args):
 
 
 def _cmd_campaign(args):
-    from .paths import relative
-    from .sim.campaign import format_summary, load_campaign, results_dir, run_campaign
+    from .paths import relative, shown
+    from .interrupts import first_stop_only
+    from .sim.campaign import CampaignInterrupted, format_summary, load_campaign, results_dir, run_campaign
     from .sim.engine import dask_client
 
     campaigns = [load_campaign(path) for path in args.files]  # every file checked before any run
-    with dask_client(args.scheduler, args.workers) as client:
-        for campaign in campaigns:
+    with first_stop_only(), dask_client(args.scheduler, args.workers) as client:
+        for i, campaign in enumerate(campaigns):
             print(f"== campaign {campaign.name}: {relative(campaign.path)}", flush=True)
-            _, summary = run_campaign(campaign, client, out_dir=args.out, progress=not args.quiet)
+            try:
+                _, summary = run_campaign(campaign, client, out_dir=args.out, progress=not args.quiet)
+            except CampaignInterrupted as e:
+                if campaigns[i + 1:]:
+                    e.detail += f"; not started: {', '.join(c.name for c in campaigns[i + 1:])}"
+                raise
             print(format_summary(summary))
-            print(f"results: {relative(results_dir(campaign, args.out))}/", flush=True)
+            print(f"results: {shown(results_dir(campaign, args.out))}/", flush=True)
 
 
 def _cmd_campaign_report(args):
@@ -331,7 +337,8 @@ def main(argv=None):
     Every failure is one line on standard error and a non-zero status: 1 for bad input, a
     missing or stale build, a failed run or an unwritable output (a full disk), 128 + the
     signal's number for SIGINT (Ctrl-C), SIGTERM and SIGHUP (what a command was writing is
-    removed first), 70 for an internal error (a bug: ``FBM_TRACEBACK=1`` shows its traceback).
+    removed first; ``fbm campaign`` writes the runs that finished and says how many), 70 for an
+    internal error (a bug: ``FBM_TRACEBACK=1`` shows its traceback).
     """
     previous = {signum: signal.signal(signum, _raise_interrupted) for signum in (signal.SIGTERM, signal.SIGHUP)}
     try:
@@ -355,7 +362,8 @@ def _run(argv):
         print("fbm: interrupted", file=sys.stderr)
         return 128 + signal.SIGINT
     except Interrupted as e:
-        print(f"fbm: stopped by {signal.Signals(e.signum).name}", file=sys.stderr)
+        what = "interrupted" if e.signum == signal.SIGINT else f"stopped by {signal.Signals(e.signum).name}"
+        print(f"fbm: {what}{': ' + e.detail if e.detail else ''}", file=sys.stderr)
         return 128 + e.signum
     except Exception as e:  # a bug: one line, unless asked for the traceback
         if os.environ.get("FBM_TRACEBACK"):

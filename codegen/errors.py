@@ -34,9 +34,11 @@ class BuildError(BridgeError):
 
 
 class Interrupted(BaseException):
-    """A signal (SIGTERM, SIGHUP) asked the command to stop; like KeyboardInterrupt, not an error
-    of the input, so not an Exception."""
+    """A signal (SIGTERM, SIGHUP; SIGINT where a command stopped on it and says what it kept)
+    asked the command to stop; like KeyboardInterrupt, not an error of the input, so not an
+    Exception. ``detail``: what the command did before it stopped (one line), or empty."""
 
-    def __init__(self, signum):
-        super().__init__(signum)
+    def __init__(self, signum, detail=""):
+        super().__init__(signum, detail)
         self.signum = signum
+        self.detail = detail

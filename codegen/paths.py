@@ -30,6 +30,13 @@ def relative(path):
     return f"{p.parent.name}/{p.name}"
 
 
+def shown(path):
+    """``path`` for a message: relative to the repository root for a file inside it, absolute
+    elsewhere (unlike :func:`relative`, a path the reader can open)."""
+    p = Path(path).resolve()
+    return p.relative_to(REPO_ROOT).as_posix() if p.is_relative_to(REPO_ROOT) else str(p)
+
+
 def model_dir(name):
     """Return the folder of model ``name`` under ``models/``."""
     return MODELS_DIR / name

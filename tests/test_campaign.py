@@ -6,6 +6,7 @@ measures evaluated posture by posture."""
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -212,6 +213,114 @@ def test_the_command_line_prints_one_line_and_no_traceback(tmp_path, built):
     result = subprocess.run([sys.executable, "-m", "codegen.cli", "campaign", str(tmp_path / "missing.toml")],
                             capture_output=True, text=True, cwd=REPO_ROOT, timeout=120)
     assert result.returncode == 1 and "campaign file not found" in result.stderr and "Traceback" not in result.stderr
+
+
+#: Full-length runs of the slow path (about 10 ms of SIL each here): enough of them that a signal
+#: sent after the first chunk lands while most runs are still to come.
+LONG = """
+description = "test: two laws on the slow path, plants drawn, stopped part way"
+scenarios = ["planar3/slow_vs_off", "planar3/slow_sr"]
+seed = 7
+runs = 100
+
+[parameters]
+plant_mass_scale = {uniform = [0.9, 1.1]}
+sensor_base_noise = {value = 1e-6}
+"""
+
+
+def _stderr_until(process, finished, timeout=120):
+    """Read the progress bar of ``fbm campaign`` from ``process`` until it counts ``finished``
+    runs; what was read."""
+    import time
+
+    os.set_blocking(process.stderr.fileno(), False)
+    text, deadline = "", time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        text += (process.stderr.read() or b"").decode()
+        counts = re.findall(r"\] (\d+) of \d+", text)
+        if counts and int(counts[-1]) >= finished:
+            return text
+        assert process.poll() is None, f"fbm campaign ended before {finished} runs: {text}"
+        time.sleep(0.01)
+    raise AssertionError(f"no {finished} runs in {timeout} s: {text}")
+
+
+@pytest.mark.parametrize("signum, to_group", [(signal.SIGINT, True), (signal.SIGTERM, False)],
+                         ids=["ctrl-c to the process group", "sigterm"])
+def test_a_stopped_campaign_writes_the_runs_that_finished(built, tmp_path, signum, to_group):
+    """Ctrl-C at a terminal (SIGINT to every process of the command: client, workers, SILs) or
+    SIGTERM to fbm, sent twice, once a chunk has finished: the results hold every run, those that
+    finished equal to the same runs done alone and the others cancelled with no metrics; the
+    summary says so; one line, no traceback, 128 + the signal; the cluster's processes gone."""
+    import psutil
+
+    path = _write(tmp_path, LONG, "long")
+    out = tmp_path / "out"
+    process = subprocess.Popen([sys.executable, "-m", "codegen.cli", "campaign", str(path), "--out", str(out)],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=REPO_ROOT, start_new_session=True)
+    try:
+        seen = _stderr_until(process, 1)
+        cluster = psutil.Process(process.pid).children(recursive=True)
+        for _ in range(2):
+            os.killpg(process.pid, signum) if to_group else process.send_signal(signum)
+        os.set_blocking(process.stderr.fileno(), True)
+        _, rest = process.communicate(timeout=120)
+    finally:
+        process.kill()
+    stderr = seen + rest.decode()
+    _, alive = psutil.wait_procs(cluster, timeout=30)
+    assert not alive, f"left running: {alive}"
+    assert process.returncode == 128 + signum, stderr
+    assert "Traceback" not in stderr, stderr
+    campaign = cmp.load_campaign(path)
+    specs = {s["run"]: s for s in cmp.run_specs(campaign, tmp_path)}
+    frame, summary = cmp.load_results(out / "campaigns" / "long")
+    finished = frame[frame["status"] != "cancelled"]
+    counted = int(re.findall(r"\] (\d+) of", stderr)[-1])
+    assert sorted(frame["run"]) == sorted(specs) and 1 <= counted <= len(finished) < len(specs)
+    message = (f"fbm: {'interrupted' if signum == signal.SIGINT else 'stopped by SIGTERM'}: campaign long: "
+               f"{len(finished)} of {len(specs)} runs finished, written to {out / 'campaigns' / 'long'}/ "
+               f"(the other {len(specs) - len(finished)} recorded as cancelled)")
+    assert stderr.strip().splitlines()[-1] == message, stderr
+    assert summary["interrupted"] and summary["runs"] == len(specs) and summary["finished"] == len(finished)
+    for ref, s in summary["scenarios"].items():
+        mine = frame[frame["scenario"] == ref]
+        assert s["runs"] == (mine["status"] != "cancelled").sum() and s["cancelled"] == (mine["status"] == "cancelled").sum()
+    assert (finished["status"] == "ok").all(), finished["error"].tolist()
+    for _, row in finished.iterrows():
+        scenario = load_scenario(row["scenario"]).with_params(row["run"], log_every=0, **specs[row["run"]]["values"])
+        _same_metrics(row, run_scenario(scenario, out_dir=tmp_path / "single", progress=False))
+    cancelled = frame[frame["status"] == "cancelled"]
+    assert cancelled["outcome"].isna().all() and cancelled["wall_time"].isna().all() and not cancelled["success"].any()
+    assert (cancelled["error"] == f"cancelled: the campaign was stopped by {signal.Signals(signum).name}").all()
+    for _, row in cancelled.iterrows():  # the draws of the runs not run are kept
+        assert row["p.plant_mass_scale"].tolist() == list(specs[row["run"]]["values"]["plant_mass_scale"])
+    from codegen.paper.campaigns import write_campaign_report
+
+    assert f"Interrupted: {len(finished)} of {len(specs)} runs finished" in write_campaign_report(out).read_text()
+
+
+def test_a_signal_during_the_write_waits_for_both_files(built, tmp_path, monkeypatch):
+    """A Ctrl-C between runs.parquet and summary.json is held back until both are written: the
+    pair is never one campaign's table and another's summary."""
+    import pandas as pd
+
+    campaign = cmp.load_campaign(_write(tmp_path, SMALL.format(runs=1)))
+    cmp.write_results(campaign, pd.DataFrame({"run": ["old"]}), {"campaign": "old"}, tmp_path)
+    write_text = cmp.write_text
+
+    def signalled_then_written(path, text):
+        os.kill(os.getpid(), signal.SIGINT)
+        write_text(path, text)
+
+    monkeypatch.setattr(cmp, "write_text", signalled_then_written)
+    with pytest.raises(KeyboardInterrupt):
+        cmp.write_results(campaign, pd.DataFrame({"run": ["new"]}), {"campaign": "new"}, tmp_path)
+    frame, summary = cmp.load_results(tmp_path / "campaigns" / "small")
+    assert list(frame["run"]) == ["new"] and summary == {"campaign": "new"}
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert sorted(p.name for p in (tmp_path / "campaigns" / "small").iterdir()) == ["runs.parquet", "summary.json"]
 
 
 def test_singularity_map_equals_numeric_pinocchio_posture_by_posture(client):

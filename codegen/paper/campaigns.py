@@ -78,6 +78,13 @@ def _row(ref, s):
             "-" if s["p95_max_tip_error"] is None else f"{s['p95_max_tip_error']:.3g}")
 
 
+def _interrupted(summary):
+    if not summary.get("interrupted"):
+        return ""
+    return (f" <b>Interrupted: {summary['finished']} of {summary['runs']} runs finished</b>; the others were "
+            "cancelled (not run), and the table counts the runs that finished.")
+
+
 def _table(head, rows):
     out = ["<table><tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in head) + "</tr>"]
     out += ["<tr>" + "".join(f"<td>{c}</td>" for c in row) + "</tr>" for row in rows]
@@ -109,7 +116,7 @@ def write_campaign_report(out_dir=OUT_DIR):
         frame, summary = load_results(folder)
         parts += [f"<h2>{html.escape(summary['campaign'])} ({html.escape(summary['model'])})</h2>",
                   f"<p>{html.escape(summary['description'])} <code>{html.escape(summary['file'])}</code>, seed "
-                  f"{summary['seed']}, {summary['runs']} runs.</p>",
+                  f"{summary['seed']}, {summary['runs']} runs.{_interrupted(summary)}</p>",
                   _table(head, [_row(ref, s) for ref, s in summary["scenarios"].items()])]
         fig = success_figure(summary["campaign"], frame)
         if fig is not None:

@@ -20,7 +20,8 @@ Draw ``i`` takes its numbers from ``numpy.random.default_rng([seed, i])`` in a f
 sensor seed, then the parameters by name), so the same file gives the same runs on any cluster
 and in any order. Results: ``<out>/campaigns/<name>/runs.parquet`` (one row per run: its
 parameters, seed, status and metrics) and ``summary.json``, both written whole (temporary file,
-then rename).
+then rename); a campaign stopped by Ctrl-C writes the runs that finished and records the others
+as ``cancelled`` (docs/campaigns.md, "Stopping a campaign").
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ from __future__ import annotations
 import itertools
 import json
 import math
+import signal
 import tempfile
 import time
 import tomllib
@@ -37,8 +39,9 @@ from pathlib import Path
 import numpy as np
 
 from ..emit.atomic import write_file, write_text
-from ..errors import ModelError
-from ..paths import OUT_DIR, relative
+from ..errors import Interrupted, ModelError
+from ..interrupts import deferred_interrupts
+from ..paths import OUT_DIR, relative, shown
 from ..scenario import load_scenario, render_params
 from .sweep import completed
 
@@ -272,8 +275,9 @@ def execute_run(spec):
 
 
 def _record(spec, metrics, status, error=""):
-    """One row of the results: the run, its parameters, its status (``ok``, or ``failed`` with the
-    error) and its metrics (the SIL's ``status`` is the row's ``outcome``)."""
+    """One row of the results: the run, its parameters, its status (``ok``; ``failed`` with the
+    error; ``cancelled``, not run, with the reason) and its metrics (the SIL's ``status`` is the
+    row's ``outcome``; none but a run's that ran)."""
     m = metrics or {}
     row = {key: spec[key] for key in ("run", "scenario", "law", "grid_point", "draw", "seed")}
     row.update(status=status, error=error)
@@ -310,8 +314,14 @@ def _failed(spec, message):
     return _record(spec, None, "failed", message)
 
 
+def _chunk_not_run(chunk, status, message):
+    """The rows of a chunk that has no result of its own (``attempts`` unknown): ``failed`` (its
+    workers died) or ``cancelled`` (the campaign was stopped before it ended)."""
+    return [dict(_record(spec, None, status, message), attempts=None) for spec in chunk]
+
+
 def _chunk_failed(chunk, message):
-    return [dict(_failed(spec, message), attempts=None) for spec in chunk]
+    return _chunk_not_run(chunk, "failed", message)
 
 
 def chunks(specs, workers, largest=16):
@@ -326,6 +336,11 @@ def results_dir(campaign, out_dir=OUT_DIR):
     return Path(out_dir) / "campaigns" / campaign.name
 
 
+class CampaignInterrupted(Interrupted):
+    """A campaign stopped by Ctrl-C or a stop signal: its finished runs written (if any finished),
+    the others recorded as cancelled; ``detail`` says how many and where."""
+
+
 def run_campaign(campaign, client, out_dir=OUT_DIR, progress=True, on_result=None):
     """Run every run of a campaign on a Dask client and write its results.
 
@@ -333,23 +348,54 @@ def run_campaign(campaign, client, out_dir=OUT_DIR, progress=True, on_result=Non
     -------
     (pandas.DataFrame, dict)
         One row per run (sorted by run id) and the summary (:func:`summarise`).
-    """
-    import pandas as pd
 
-    from .engine import run_tasks
+    Raises
+    ------
+    CampaignInterrupted
+        Ctrl-C or a stop signal came during the runs: the runs that finished (their results had
+        reached this process) are written with the others as ``cancelled`` rows, the summary
+        marked ``interrupted``; nothing is written if no run finished. The writing is not cut
+        short by a further signal (:func:`codegen.interrupts.deferred_interrupts`).
+    """
+    from .engine import TasksInterrupted, run_tasks
 
     specs = run_specs(campaign, out_dir)
     workers = len(client.scheduler_info()["workers"])
+    parts = chunks(specs, workers)
     start = time.perf_counter()
-    done = run_tasks(client, run_chunk, chunks(specs, workers), _chunk_failed, progress=progress,
-                     on_result=on_result, weight=len)
-    elapsed = time.perf_counter() - start
-    frame = pd.DataFrame([row for rows in done for row in rows]).sort_values("run", ignore_index=True)
-    summary = summarise(campaign, frame)
-    summary["timing"] = {"wall_time": elapsed, "workers": workers,
-                         "sil_time": float(frame["wall_time"].fillna(0).sum())}
-    write_results(campaign, frame, summary, out_dir)
+    try:
+        done, stop = run_tasks(client, run_chunk, parts, _chunk_failed, progress=progress, on_result=on_result,
+                               weight=len), None
+    except TasksInterrupted as e:
+        done, stop = e.results, e
+    with deferred_interrupts(redeliver=stop is None):
+        if stop is not None:
+            why = f"cancelled: the campaign was stopped by {signal.Signals(stop.signum).name}"
+            done = [rows if rows is not None else _chunk_not_run(part, "cancelled", why) for rows, part in zip(done, parts)]
+        frame, summary = _results(campaign, done, stop is not None, time.perf_counter() - start, workers)
+        if stop is None or summary["finished"]:
+            write_results(campaign, frame, summary, out_dir)
+    if stop is not None:
+        raise CampaignInterrupted(stop.signum, _interrupted_detail(campaign, summary, out_dir))
     return frame, summary
+
+
+def _results(campaign, done, interrupted, elapsed, workers):
+    """The frame of every run and the summary, with the timing."""
+    import pandas as pd
+
+    frame = pd.DataFrame([row for rows in done for row in rows]).sort_values("run", ignore_index=True)
+    summary = summarise(campaign, frame, interrupted)
+    summary["timing"] = {"wall_time": elapsed, "workers": workers, "sil_time": float(frame["wall_time"].fillna(0).sum())}
+    return frame, summary
+
+
+def _interrupted_detail(campaign, summary, out_dir):
+    if not summary["finished"]:
+        return f"campaign {campaign.name}: no run had finished; nothing written"
+    return (f"campaign {campaign.name}: {summary['finished']} of {summary['runs']} runs finished, written to "
+            f"{shown(results_dir(campaign, out_dir))}/ (the other {summary['runs'] - summary['finished']} "
+            "recorded as cancelled)")
 
 
 def _p95(values):
@@ -357,15 +403,19 @@ def _p95(values):
     return float(np.percentile(values, 95)) if values else None
 
 
-def summarise(campaign, frame):
-    """Per scenario: runs, failed runs (the engine's), runs that completed their motion, successes
-    (completed, final tip error under 1 mm) and their rate, breakdowns, the 95th percentiles of
-    the peak base deflection and of the largest tip error over the runs that ran."""
+def summarise(campaign, frame, interrupted=False):
+    """Per scenario: the runs that finished (ran, or failed in the engine) and those cancelled by an
+    interruption, the failed runs, the runs that completed their motion, successes (completed,
+    final tip error under 1 mm) and their rate, breakdowns, the 95th percentiles of the peak base
+    deflection and of the largest tip error over the runs that ran. Over the campaign: its runs
+    (every row), those that finished, and whether it was interrupted."""
     per = {}
     for scenario in campaign.scenarios:
         rows = frame[frame["scenario"] == scenario.ref]
         ran = rows[rows["status"] == "ok"]
-        per[scenario.ref] = {"runs": int(len(rows)), "failed": int((rows["status"] == "failed").sum()),
+        cancelled = int((rows["status"] == "cancelled").sum())
+        per[scenario.ref] = {"runs": int(len(rows)) - cancelled, "cancelled": cancelled,
+                             "failed": int((rows["status"] == "failed").sum()),
                              "completed": int((ran["outcome"] == "completed").sum()),
                              "successes": int(ran["success"].sum()),
                              "success_rate": float(ran["success"].mean()) if len(ran) else None,
@@ -374,15 +424,18 @@ def summarise(campaign, frame):
                              "p95_max_tip_error": _p95(ran["max_tip_error"].tolist())}
     return {"campaign": campaign.name, "file": relative(campaign.path), "description": campaign.description,
             "model": campaign.model.name, "seed": campaign.seed, "draws": campaign.runs,
-            "grid_points": len(_grid_points(campaign)), "runs": int(len(frame)), "scenarios": per}
+            "grid_points": len(_grid_points(campaign)), "runs": int(len(frame)),
+            "finished": sum(s["runs"] for s in per.values()), "interrupted": bool(interrupted), "scenarios": per}
 
 
 def write_results(campaign, frame, summary, out_dir=OUT_DIR):
-    """``runs.parquet`` and ``summary.json`` under ``<out>/campaigns/<name>/``, each whole."""
+    """``runs.parquet`` and ``summary.json`` under ``<out>/campaigns/<name>/``, each whole, the two
+    with the stop signals held back (a Ctrl-C between them would leave a pair of two campaigns)."""
     folder = results_dir(campaign, out_dir)
     folder.mkdir(parents=True, exist_ok=True)
-    write_file(folder / "runs.parquet", lambda f: frame.to_parquet(f, index=False), mode="wb")
-    write_text(folder / "summary.json", json.dumps(summary, indent=1) + "\n")
+    with deferred_interrupts():
+        write_file(folder / "runs.parquet", lambda f: frame.to_parquet(f, index=False), mode="wb")
+        write_text(folder / "summary.json", json.dumps(summary, indent=1) + "\n")
     return folder
 
 
@@ -396,7 +449,8 @@ def load_results(folder):
 
 def format_summary(summary):
     """The summary as a plain-text table."""
-    lines = [f"campaign {summary['campaign']} ({summary['model']}, {summary['runs']} runs, seed {summary['seed']})",
+    lines = [f"campaign {summary['campaign']} ({summary['model']}, {summary['runs']} runs, seed {summary['seed']})"
+             + (f", interrupted: {summary['finished']} finished" if summary["interrupted"] else ""),
              f"  {'scenario':28s} {'runs':>5s} {'failed':>6s} {'completed':>9s} {'success':>8s} {'p95 defl.':>10s} "
              f"{'p95 tip err':>11s}"]
     for ref, s in summary["scenarios"].items():

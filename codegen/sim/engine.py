@@ -6,18 +6,22 @@ A local cluster has one worker process per core, one thread each (the SIL is a s
 compiled functions hold the GIL: threads would not add throughput), and its scheduler retries a
 task whose worker died once (``allowed_failures = 1``); a task that raises is retried once by
 ``retries = 1``. An existing cluster keeps its scheduler's setting (docs/campaigns.md says how to
-start one with the same).
+start one with the same). The local cluster's workers ignore SIGINT: a Ctrl-C at a terminal reaches every
+process of the command, and it is the client's to stop the workers (:func:`run_tasks` gives back
+what finished, :func:`dask_client` shuts the cluster down).
 """
 
 from __future__ import annotations
 
 import logging
 import os
+import signal
 import sys
 import uuid
 from contextlib import contextmanager
 
-from ..errors import ModelError
+from ..errors import Interrupted, ModelError
+from ..interrupts import deferred_interrupts
 
 #: Times a task is run again after it raised, or after its worker died.
 RETRIES = 1
@@ -35,38 +39,71 @@ def default_workers():
 @contextmanager
 def dask_client(scheduler=None, workers=None):
     """A ``distributed.Client``: on a new local cluster of ``workers`` processes (one per core by
-    default), or on the existing cluster whose scheduler is at ``scheduler`` (``tcp://host:8786``)."""
-    from distributed import Client, LocalCluster
+    default), or on the existing cluster whose scheduler is at ``scheduler`` (``tcp://host:8786``).
+    The client is closed and a local cluster shut down with the stop signals held back
+    (:func:`codegen.interrupts.deferred_interrupts`), so a second Ctrl-C cannot leave its workers
+    running."""
+    from distributed import Client
 
     if scheduler:
         try:
             client = Client(scheduler, timeout="10s")
         except (OSError, TimeoutError) as e:
             raise EngineError(f"cannot reach the Dask scheduler at {scheduler}: {e}") from e
-        try:
+        with _shut_down_after(client.close):
             yield client
-        finally:
-            client.close()
         return
-    n = workers or default_workers()
+    cluster = _local_cluster(workers or default_workers())
+    with _shut_down_after(cluster.close):
+        client = Client(cluster)
+        with _shut_down_after(client.close):
+            yield client
+
+
+def _local_cluster(n):
+    from distributed import LocalCluster
+
     # on loopback, no dashboard, the scheduler's HTTP server on a free port (not 8787: another
-    # cluster on the machine may have it)
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                           dashboard_address=None, silence_logs=logging.CRITICAL,
-                           scheduler_kwargs={"allowed_failures": RETRIES, "dashboard": False,
-                                             "dashboard_address": "127.0.0.1:0"})
-    client = Client(cluster)
+    # cluster on the machine may have it); the workers run dask_setup below
+    return LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                        dashboard_address=None, silence_logs=logging.CRITICAL, preload=[__name__],
+                        scheduler_kwargs={"allowed_failures": RETRIES, "dashboard": False,
+                                          "dashboard_address": "127.0.0.1:0"})
+
+
+@contextmanager
+def _shut_down_after(close):
+    """Run the block, then ``close()`` with the stop signals held back: dropped if the block ended
+    by an exception (the command is stopping already), raised again after it if not."""
     try:
-        yield client
-    finally:
-        client.close()
-        cluster.close()
+        yield
+    except BaseException:
+        with deferred_interrupts(redeliver=False):
+            close()
+        raise
+    with deferred_interrupts():
+        close()
+
+
+def dask_setup(worker):
+    """Run by every worker of a local cluster as it starts (Dask's preload): ignore SIGINT, which
+    a Ctrl-C sends to the whole foreground process group; the client stops the workers."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def progress_bar(done, total, width=40):
     """``[####....] 12 of 40`` for a carriage-return progress line."""
     filled = int(round(width * done / total)) if total else width
     return f"\r  [{'#' * filled}{'.' * (width - filled)}] {done} of {total}"
+
+
+class TasksInterrupted(Interrupted):
+    """:func:`run_tasks` stopped by a signal: ``results`` holds the results gathered before it, in
+    the order of the specs, ``None`` for the tasks not done."""
+
+    def __init__(self, signum, results):
+        super().__init__(signum)
+        self.results = results
 
 
 def run_tasks(client, function, specs, failed, progress=True, on_result=None, weight=None):
@@ -93,9 +130,15 @@ def run_tasks(client, function, specs, failed, progress=True, on_result=None, we
     -------
     list
         The results in the order of ``specs``: every task has one.
+
+    Raises
+    ------
+    TasksInterrupted
+        Ctrl-C (KeyboardInterrupt) or a stop signal (:class:`codegen.errors.Interrupted`) came
+        while the tasks ran: the results gathered until then. The tasks not done are left to the
+        client's closing (a local cluster is shut down; an existing one drops those not started).
     """
     from distributed import as_completed
-    from distributed.scheduler import KilledWorker
 
     token = uuid.uuid4().hex[:8]
     futures = [client.submit(function, spec, key=f"{function.__name__}-{token}-{i}", retries=RETRIES, pure=False)
@@ -104,22 +147,36 @@ def run_tasks(client, function, specs, failed, progress=True, on_result=None, we
     results = [None] * len(specs)
     weights = [weight(spec) if weight else 1 for spec in specs]
     done = 0
-    for future in as_completed(futures):
-        i = index[future.key]
-        try:
-            results[i] = future.result()
-        except KilledWorker:
-            results[i] = failed(specs[i], f"its worker died {RETRIES + 1} times")
-        except (KeyboardInterrupt, SystemExit):
-            raise
-        except BaseException as e:  # the task's own error after its retry, or cancelled: recorded
-            results[i] = failed(specs[i], f"{type(e).__name__}: {e}")
-        if on_result is not None:
-            on_result(i, results[i])
-        done += weights[i]
+    try:
+        for future in as_completed(futures):
+            i = index[future.key]
+            results[i] = _result_or_failure(future, specs[i], failed)
+            if on_result is not None:
+                on_result(i, results[i])
+            done += weights[i]
+            if progress:
+                sys.stderr.write(progress_bar(done, sum(weights)))
+                sys.stderr.flush()
+    except KeyboardInterrupt:
+        raise TasksInterrupted(signal.SIGINT, results) from None
+    except Interrupted as e:
+        raise TasksInterrupted(e.signum, results) from None
+    finally:
         if progress:
-            sys.stderr.write(progress_bar(done, sum(weights)))
-            sys.stderr.flush()
-    if progress:
-        sys.stderr.write("\n")
+            sys.stderr.write("\n")
     return results
+
+
+def _result_or_failure(future, spec, failed):
+    """A finished task's result, or what ``failed`` records for it: its worker died on every try,
+    or its own error after its retry, or it was cancelled."""
+    from distributed.scheduler import KilledWorker
+
+    try:
+        return future.result()
+    except KilledWorker:
+        return failed(spec, f"its worker died {RETRIES + 1} times")
+    except (KeyboardInterrupt, SystemExit, Interrupted):
+        raise
+    except BaseException as e:  # the task's own error after its retry, or cancelled: recorded
+        return failed(spec, f"{type(e).__name__}: {e}")
