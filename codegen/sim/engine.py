@@ -6,7 +6,8 @@ A local cluster has one worker process per core, one thread each (the SIL is a s
 compiled functions hold the GIL: threads would not add throughput), and its scheduler retries a
 task whose worker died once (``allowed_failures = 1``); a task that raises is retried once by
 ``retries = 1``. An existing cluster keeps its scheduler's setting (docs/campaigns.md says how to
-start one with the same). The local cluster's workers ignore SIGINT: a Ctrl-C at a terminal reaches every
+start one with the same). The local cluster leaves out what only a dashboard would show
+(:data:`LOCAL_CONFIG`), and its workers ignore SIGINT: a Ctrl-C at a terminal reaches every
 process of the command, and it is the client's to stop the workers (:func:`run_tasks` gives back
 what finished, :func:`dask_client` shuts the cluster down).
 """
@@ -25,6 +26,13 @@ from ..interrupts import deferred_interrupts
 
 #: Times a task is run again after it raised, or after its worker died.
 RETRIES = 1
+#: Dask settings of the local cluster: its periodic work for a dashboard (the workers' statistical
+#: profiler, 100 samples a second; the event loops' health checks, 50 a second; the memory and
+#: system monitors) and work stealing (the tasks are queued on the scheduler and handed out as
+#: workers free up, so there is nothing to steal) left out (docs/campaigns.md, "Throughput").
+LOCAL_CONFIG = {"distributed.worker.profile.enabled": False, "distributed.admin.tick.interval": "1s",
+                "distributed.scheduler.work-stealing": False, "distributed.worker.memory.monitor-interval": "1s",
+                "distributed.admin.system-monitor.interval": "2s"}
 
 
 class EngineError(ModelError):
@@ -61,14 +69,16 @@ def dask_client(scheduler=None, workers=None):
 
 
 def _local_cluster(n):
+    import dask
     from distributed import LocalCluster
 
     # on loopback, no dashboard, the scheduler's HTTP server on a free port (not 8787: another
     # cluster on the machine may have it); the workers run dask_setup below
-    return LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                        dashboard_address=None, silence_logs=logging.CRITICAL, preload=[__name__],
-                        scheduler_kwargs={"allowed_failures": RETRIES, "dashboard": False,
-                                          "dashboard_address": "127.0.0.1:0"})
+    with dask.config.set(LOCAL_CONFIG):
+        return LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                            dashboard_address=None, silence_logs=logging.CRITICAL, preload=[__name__],
+                            scheduler_kwargs={"allowed_failures": RETRIES, "dashboard": False,
+                                              "dashboard_address": "127.0.0.1:0"})
 
 
 @contextmanager
