@@ -151,8 +151,9 @@ def run_tasks(client, function, specs, failed, progress=True, on_result=None, we
     from distributed import as_completed
 
     token = uuid.uuid4().hex[:8]
-    futures = [client.submit(function, spec, key=f"{function.__name__}-{token}-{i}", retries=RETRIES, pure=False)
-               for i, spec in enumerate(specs)]
+    # one graph for every task (a submit per task costs the scheduler a graph each)
+    futures = client.map(function, specs, key=[f"{function.__name__}-{token}-{i}" for i in range(len(specs))],
+                         retries=RETRIES, pure=False)
     index = {f.key: i for i, f in enumerate(futures)}
     results = [None] * len(specs)
     weights = [weight(spec) if weight else 1 for spec in specs]
