@@ -88,12 +88,21 @@ def _stop(proc, prefix):
 
 def _run_sil(argv, prefix, shown):
     """Run the SIL, showing its progress on ``shown`` (a :class:`Progress`); (exit status,
-    standard error). Interrupted (Ctrl-C, SIGTERM), it stops the SIL and leaves no partial log."""
+    standard error). Interrupted (Ctrl-C, SIGTERM), it stops the SIL and leaves no partial log.
+
+    The SIL's standard output is a pipe either way: if this process dies, the SIL's next progress
+    line gets SIGPIPE and stops it. With no bar to draw, the lines are not read as they come (a
+    wake-up of this process each, a tenth of the engine's cost per run of a campaign's short
+    runs) but once the SIL has ended: a run prints at most 101 (about 1.5 kB), which the pipe
+    holds."""
     proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        for line in proc.stdout:
-            if line.startswith("progress "):
-                shown.update(float(line.split()[1]))
+        if shown.live:
+            for line in proc.stdout:
+                if line.startswith("progress "):
+                    shown.update(float(line.split()[1]))
+        else:
+            proc.wait()
         stderr = proc.stderr.read()
         proc.wait()
     except BaseException:
@@ -142,6 +151,8 @@ class Progress:
 
 
 class _Silent:
+    live = False
+
     def update(self, fraction):
         pass
 
