@@ -168,12 +168,20 @@ def test_a_failing_run_is_retried_then_recorded_as_failed(client, tmp_path):
     assert "dt must be in [1e-6, 0.1] s" in rows[1]["error"] and rows[1]["success"] is False
 
 
-def test_chunks_keep_every_run_once_and_in_order():
-    specs = list(range(1000))
-    for workers in (1, 2, 7):
-        parts = cmp.chunks(specs, workers)
-        assert [x for part in parts for x in part] == specs
-        assert max(map(len, parts)) <= 16 and (len(parts) >= 8 * workers or len(parts[0]) == 1)
+@pytest.mark.parametrize("runs", [1, 3, 24, 96, 1000])
+@pytest.mark.parametrize("workers", [1, 2, 7])
+def test_chunks_keep_every_run_once_in_order_and_shrink_to_the_end(runs, workers):
+    specs = list(range(runs))
+    parts = cmp.chunks(specs, workers)
+    assert [x for part in parts for x in part] == specs
+    sizes = [len(p) for p in parts]
+    assert sizes == sorted(sizes, reverse=True) and max(sizes) <= 16 and min(sizes[:-1], default=2) >= 2
+    left = runs
+    for size in sizes:  # none takes more than a quarter of a worker's share of what is left, or 2
+        assert size <= max(2, left / (2 * workers)), (sizes, left)
+        left -= size
+    if runs >= 2 * workers * 16:
+        assert sizes[0] == 16
 
 
 BAD_FILES = [

@@ -324,12 +324,22 @@ def _chunk_failed(chunk, message):
     return _chunk_not_run(chunk, "failed", message)
 
 
-def chunks(specs, workers, largest=16):
-    """The specs in chunks of consecutive runs: at least 8 chunks per worker where there are runs
-    enough, at most ``largest`` runs each (a task of tens of milliseconds would spend a fifth of
-    its time in the engine; a killed worker's chunk is run again whole)."""
-    size = max(1, min(largest, len(specs) // (8 * max(workers, 1))))
-    return [specs[i:i + size] for i in range(0, len(specs), size)]
+def chunks(specs, workers, largest=16, smallest=2):
+    """The specs in chunks of consecutive runs that shrink towards the end (guided self-scheduling):
+    each takes a quarter of a worker's share of the runs not yet chunked, ``left // (2 *
+    workers)``, at most ``largest`` and at least ``smallest`` runs (the last chunk may have fewer).
+    A task costs the engine a few milliseconds of CPU (about 6 ms measured on 2 cores, half a run
+    of the planar3 campaigns), so the chunks are large while many runs are left; the last ones are
+    small, so the workers end close together instead of one waiting for the other's last chunk
+    (docs/campaigns.md, "Throughput"). At most ``largest``: a killed worker's chunk is run again
+    whole, and an interrupted campaign loses the chunks that were running."""
+    out, start = [], 0
+    while start < len(specs):
+        left = len(specs) - start
+        size = min(left, max(smallest, min(largest, left // (2 * max(workers, 1)))))
+        out.append(specs[start:start + size])
+        start += size
+    return out
 
 
 def results_dir(campaign, out_dir=OUT_DIR):
