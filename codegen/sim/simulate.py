@@ -92,9 +92,9 @@ def _run_sil(argv, prefix, shown):
 
     The SIL's standard output is a pipe either way: if this process dies, the SIL's next progress
     line gets SIGPIPE and stops it. With no bar to draw, the lines are not read as they come (a
-    wake-up of this process each, a tenth of the engine's cost per run of a campaign's short
-    runs) but once the SIL has ended: a run prints at most 101 (about 1.5 kB), which the pipe
-    holds."""
+    wake-up of this process each: measured, about a third of a campaign worker's own CPU per
+    short planar3 run) but once the SIL has ended: a run prints at most 101 (about 1.5 kB),
+    which the pipe holds."""
     proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         if shown.live:
