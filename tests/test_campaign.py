@@ -331,6 +331,92 @@ def test_a_signal_during_the_write_waits_for_both_files(built, tmp_path, monkeyp
     assert sorted(p.name for p in (tmp_path / "campaigns" / "small").iterdir()) == ["runs.parquet", "summary.json"]
 
 
+def _known_frame():
+    """Two laws on 90 draws of two bodies of masses 1 and 3, whose scales ``(1 + e - 3 d, 1 + e + d)``
+    make the total mass ``4 (1 + e)``: an error of exactly ``e`` whatever ``d``. ``e`` is -4 % and
+    +4 % once each (the range: 8 bins of 1 %) and the centre of bin b (-3.5 % + b %) 12 times,
+    3 times for bin 6. Law A succeeds where e < 0; law B everywhere but 4 of the 12 runs of bin 5.
+    Per bin: runs [13, 12, 12, 12, 12, 12, 3, 13]; A's successes [13, 12, 12, 12, 0, 0, 0, 0], B's
+    [13, 12, 12, 12, 12, 8, 3, 13]."""
+    import pandas as pd
+
+    errors = [-0.04, 0.04] + [-0.035 + 0.01 * b for b in range(8) for _ in range(3 if b == 6 else 12)]
+    rows = []
+    for i, e in enumerate(errors):
+        d = 0.01 * ((7 * i) % 5 - 2)  # moves mass between the bodies, not the total
+        in_bin = sum(1 for x in errors[:i] if x == e)
+        for law, success in (("A", e < 0), ("B", not (abs(e - 0.015) < 1e-12 and in_bin < 4))):
+            rows.append({"law": law, "status": "ok", "success": success, "p.plant_mass_scale": [1 + e - 3 * d, 1 + e + d],
+                         "p.plant_stiffness_scale": [1.0]})
+    return pd.DataFrame(rows), np.array(errors)
+
+
+def test_success_against_the_total_mass_error_on_a_frame_known_in_closed_form():
+    from codegen.paper.campaigns import MIN_RUNS, family_error, success_against
+
+    frame, errors = _known_frame()
+    a = frame[frame["law"] == "A"]
+    assert np.allclose(family_error(a["p.plant_mass_scale"], [1.0, 3.0]), errors, rtol=0, atol=1e-15)
+    edges, laws = success_against(frame, "plant_mass_scale", [1.0, 3.0])
+    assert np.allclose(edges, np.linspace(-0.04, 0.04, 9), rtol=0, atol=1e-15)
+    runs = [13, 12, 12, 12, 12, 12, 3, 13]
+    assert sorted(laws) == ["A", "B"]
+    assert laws["A"][0].tolist() == runs and laws["A"][1].tolist() == [13, 12, 12, 12, 0, 0, 0, 0]
+    assert laws["B"][0].tolist() == runs and laws["B"][1].tolist() == [13, 12, 12, 12, 12, 8, 3, 13]
+    assert [n >= MIN_RUNS for n in runs] == [True] * 6 + [False, True]
+    # a family drawn with one value for every run has no spread: nothing to plot
+    assert success_against(frame, "plant_stiffness_scale", [1.0]) is None
+
+
+def test_wilson_interval_solves_its_quadratic():
+    """The Wilson bounds are the p with n (k/n - p)^2 = z^2 p (1 - p); at k = 0 the upper one is
+    z^2 / (n + z^2), at k = n the lower one n / (n + z^2)."""
+    from codegen.paper.campaigns import Z95, wilson_interval
+
+    z2 = Z95 ** 2
+    low, high = wilson_interval(0, 10)
+    assert low == pytest.approx(0.0, abs=1e-15) and high == pytest.approx(z2 / (10 + z2), rel=1e-12)
+    low, high = wilson_interval(10, 10)
+    assert low == pytest.approx(10 / (10 + z2), rel=1e-12) and high == pytest.approx(1.0, rel=1e-12)
+    for k, n in ((3, 17), (50, 200), (1, 2)):
+        for p in wilson_interval(k, n):
+            assert n * (k / n - p) ** 2 == pytest.approx(z2 * p * (1 - p), rel=1e-9)
+    from scipy.stats import norm
+
+    assert Z95 == pytest.approx(norm.ppf(0.975), rel=1e-12)
+
+
+def test_plant_weights_are_the_urdf_masses_and_inertias_in_joint_order(built):
+    """planar3's bodies, read from its URDF with ElementTree (not Pinocchio): the child link of each
+    moving joint, in order; the mass and the trace of the inertia about the centre of mass."""
+    import xml.etree.ElementTree as ET
+
+    from codegen.model import load_model
+
+    model = load_model("planar3")
+    root = ET.parse(model.urdf).getroot()
+    links = {link.get("name"): link for link in root.iter("link")}
+    bodies = [links[j.find("child").get("link")] for j in root.iter("joint") if j.get("type") != "fixed"]
+    masses = [float(b.find("inertial/mass").get("value")) for b in bodies]
+    traces = [sum(float(b.find("inertial/inertia").get(a)) for a in ("ixx", "iyy", "izz")) for b in bodies]
+    weights = cmp.plant_weights(model)
+    assert weights["plant_mass_scale"] == pytest.approx(masses, rel=1e-12)
+    assert weights["plant_inertia_scale"] == pytest.approx(traces, rel=1e-12)
+    assert weights["plant_stiffness_scale"] == [1.0] * model.k and weights["plant_joint_damping_scale"] == [1.0] * model.n
+
+
+def test_the_success_figure_is_the_same_bytes_every_time(tmp_path):
+    from codegen.paper import figures
+    from codegen.paper.campaigns import success_figure
+
+    frame, _ = _known_frame()
+    weights = {"plant_mass_scale": [1.0, 3.0], "plant_stiffness_scale": [1.0]}
+    for name in ("a", "b"):
+        figures.save(success_figure("known", frame, weights), tmp_path / name)
+    for suffix in (".png", ".svg"):
+        assert (tmp_path / f"a{suffix}").read_bytes() == (tmp_path / f"b{suffix}").read_bytes(), suffix
+
+
 def test_singularity_map_equals_numeric_pinocchio_posture_by_posture(client):
     """The map's batches (the generated measures on the engine) against det A, its row-normalised
     form and the reaction margin computed from A assembled with numeric Pinocchio."""

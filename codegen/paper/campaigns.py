@@ -3,8 +3,13 @@
 
 Per campaign: per scenario the runs, the failed runs (the engine's), the success rate (completed,
 final tip error under 1 mm), the breakdowns, the 95th percentiles of the peak base deflection and
-of the largest tip error; and the success rate of each law against the size of each drawn
-plant error (the largest ``|scale - 1|`` over a parameter's entries, the runs binned by it).
+of the largest tip error; and, per drawn plant family (masses, inertias, base stiffness and
+damping, joint damping), the success rate of each law against the family's error as one number
+per run: the relative error of the total mass, of the bodies' summed rotational inertia, of the
+mean stiffness or damping scale (:func:`codegen.sim.campaign.plant_weights`), signed. The runs
+are binned in :data:`BINS` equal-width bins over the error's range, each bin's rate drawn with
+its 95 % Wilson interval, the runs per bin as bars, a bin with fewer than :data:`MIN_RUNS` runs
+of a law hollow and without interval.
 """
 
 from __future__ import annotations
@@ -14,7 +19,6 @@ from pathlib import Path
 
 import numpy as np
 
-from ..contract import PLANT_NOMINAL
 from ..emit.atomic import write_text
 from ..paths import OUT_DIR
 from . import figures
@@ -22,53 +26,104 @@ from . import figures
 _CSS = """body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}
 table{border-collapse:collapse;margin:0.5em 0}td,th{border:1px solid #bbb;padding:3px 8px;font-size:90%}
 th{background:#eee}img{max-width:100%}code{background:#f4f4f4}"""
-#: The drawn plant errors the figures bin by, if the campaign drew them.
-ERRORS = ("plant_mass_scale", "plant_inertia_scale", "plant_stiffness_scale")
-BINS = 5
+#: What a family's error is, for the axis.
+FAMILY_ERRORS = {"plant_mass_scale": "total mass", "plant_inertia_scale": "summed rotational inertia",
+                 "plant_stiffness_scale": "mean base stiffness", "plant_damping_scale": "mean base damping",
+                 "plant_joint_damping_scale": "mean joint damping"}
+#: Equal-width bins over a family's error, and the runs of a law a bin needs for its rate to be
+#: drawn with an interval (with 10 runs a 95 % interval is still about 0.5 wide).
+BINS, MIN_RUNS = 8, 10
+#: The normal quantile of a two-sided 95 % interval.
+Z95 = 1.959963984540054
 
 
-def parameter_error(frame, parameter):
-    """Per run, the largest ``|value - nominal|`` over the entries of a drawn plant parameter."""
-    nominal = PLANT_NOMINAL[parameter[len("plant_"):]]
-    return np.array([float(np.max(np.abs(np.asarray(v, float) - nominal))) for v in frame[f"p.{parameter}"]])
+def family_error(values, weights):
+    """Per run, the signed relative error of a weighted total, ``sum_i w_i s_i / sum_i w_i - 1``,
+    for each run's drawn scales ``s`` (a row of ``values``: a list per run, or one number for
+    every entry)."""
+    weights = np.asarray(weights, float)
+    scales = np.array([np.broadcast_to(np.asarray(v, float), weights.shape) for v in values])
+    return scales @ weights / weights.sum() - 1.0
 
 
-def _success_against(frame, parameter):
-    """Per law: the bins' centres and success rates (runs binned by the parameter's error into
-    quantiles)."""
-    error = parameter_error(frame, parameter)
-    edges = np.unique(np.quantile(error, np.linspace(0, 1, BINS + 1)))
-    which = np.clip(np.searchsorted(edges, error, side="right") - 1, 0, len(edges) - 2)
-    out = {}
+def bin_edges(errors, bins=BINS):
+    """``bins`` equal-width bins from the smallest error to the largest; ``None`` if they are equal
+    (the family was not drawn: nothing to bin)."""
+    low, high = float(np.min(errors)), float(np.max(errors))
+    return np.linspace(low, high, bins + 1) if high > low else None
+
+
+def binned_success(errors, success, edges):
+    """Per bin the runs in it and their successes (a bin holds its lower edge, the last also its
+    upper)."""
+    which = np.clip(np.searchsorted(edges, errors, side="right") - 1, 0, len(edges) - 2)
+    runs = np.bincount(which, minlength=len(edges) - 1)
+    wins = np.bincount(which, weights=np.asarray(success, float), minlength=len(edges) - 1)
+    return runs, wins.round().astype(int)
+
+
+def wilson_interval(successes, runs, z=Z95):
+    """The Wilson score interval of a success rate (``runs`` > 0; arrays or numbers)."""
+    successes, runs = np.asarray(successes, float), np.asarray(runs, float)
+    rate, shrink = successes / runs, 1.0 + z * z / runs
+    centre = (rate + z * z / (2 * runs)) / shrink
+    half = z * np.sqrt(rate * (1 - rate) / runs + z * z / (4 * runs * runs)) / shrink
+    return centre - half, centre + half
+
+
+def success_against(frame, family, weights):
+    """For one drawn family over the rows of ``frame`` (runs that ran): the bins' edges and per law
+    its runs and successes per bin; ``None`` if the family's error does not vary."""
+    errors = family_error(frame[f"p.{family}"], weights)
+    edges = bin_edges(errors)
+    if edges is None:
+        return None
+    success = frame["success"].to_numpy()
+    laws = {}
     for law in sorted(frame["law"].unique()):
         mine = (frame["law"] == law).to_numpy()
-        centres, rates = [], []
-        for b in range(len(edges) - 1):
-            sel = mine & (which == b)
-            if sel.any():
-                centres.append(float(error[sel].mean()))
-                rates.append(float(frame["success"].to_numpy()[sel].mean()))
-        out[law] = (centres, rates)
-    return out
+        laws[law] = binned_success(errors[mine], success[mine], edges)
+    return edges, laws
 
 
-def success_figure(name, frame):
-    """Success rate against each drawn plant error, one line per law; ``None`` if none was drawn."""
-    drawn = [p for p in ERRORS if f"p.{p}" in frame]
-    if not drawn:
+def success_figure(name, frame, weights):
+    """Success rate against each drawn plant family's error, one line per law; ``None`` if no family
+    was drawn (``weights``: the campaign's :func:`codegen.sim.campaign.plant_weights`)."""
+    ran = frame[frame["status"] == "ok"]
+    if ran.empty:
+        return None
+    panels = [(f, success_against(ran, f, weights[f])) for f in weights if f"p.{f}" in ran]
+    panels = [(f, binned) for f, binned in panels if binned is not None]
+    if not panels:
         return None
     import matplotlib.pyplot as plt
 
-    ran = frame[frame["status"] == "ok"]
-    fig, axes = plt.subplots(1, len(drawn), figsize=(4.2 * len(drawn), 3.4), squeeze=False, constrained_layout=True)
-    for ax, parameter in zip(axes[0], drawn):
-        for law, (x, y) in _success_against(ran, parameter).items():
-            ax.plot(100 * np.asarray(x), 100 * np.asarray(y), "o-", label=law)
-        ax.set(xlabel=f"largest |{parameter[len('plant_'):]} - 1| (%)", ylabel="success (%)", ylim=(-5, 105))
-        ax.grid(alpha=0.3)
-    axes[0][0].legend(fontsize=8)
-    fig.suptitle(f"{name}: success against the plant's error (runs in {BINS} bins)")
+    fig, axes = plt.subplots(1, len(panels), figsize=(4.6 * len(panels), 3.8), squeeze=False, constrained_layout=True)
+    for ax, (family, (edges, laws)) in zip(axes[0], panels):
+        _success_panel(ax, family, edges, laws)
+    axes[0][0].legend(fontsize=7, loc="lower left")
+    fig.suptitle(f"{name}: success against the plant's error ({BINS} bins, 95 % intervals; hollow: "
+                 f"fewer than {MIN_RUNS} runs; bars: runs per bin)", fontsize=9)
     return fig
+
+
+def _success_panel(ax, family, edges, laws):
+    centres, width = 100 * (edges[:-1] + edges[1:]) / 2, 100 * (edges[1] - edges[0])
+    bars = ax.twinx()
+    bars.bar(centres, np.min([runs for runs, _ in laws.values()], axis=0), width=0.9 * width, color="0.88", zorder=0)
+    bars.set_ylabel("runs per bin and law", fontsize=8, color="0.5")
+    ax.set_zorder(bars.get_zorder() + 1)
+    ax.patch.set_visible(False)
+    for i, (law, (runs, wins)) in enumerate(laws.items()):
+        x = centres + width * 0.5 * ((i + 0.5) / len(laws) - 0.5)  # the laws side by side in a bin
+        enough, few = runs >= MIN_RUNS, (runs > 0) & (runs < MIN_RUNS)
+        rate = np.divide(wins, runs, out=np.zeros(len(runs)), where=runs > 0)
+        low, high = wilson_interval(wins[enough], runs[enough])
+        spread = np.clip([rate[enough] - low, high - rate[enough]], 0.0, None)  # rounding at a rate of 0 or 1
+        line = ax.errorbar(x[enough], 100 * rate[enough], yerr=100 * spread, fmt="o-", ms=4, lw=1, capsize=2, label=law)
+        ax.plot(x[few], 100 * rate[few], "o", mfc="none", color=line[0].get_color(), ms=4)
+    ax.set(xlabel=f"error of the {FAMILY_ERRORS[family]} (%)", ylabel="success (%)", ylim=(-5, 105))
+    ax.grid(alpha=0.3)
 
 
 def _row(ref, s):
@@ -89,6 +144,14 @@ def _table(head, rows):
     out = ["<table><tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in head) + "</tr>"]
     out += ["<tr>" + "".join(f"<td>{c}</td>" for c in row) + "</tr>" for row in rows]
     return "\n".join(out + ["</table>"])
+
+
+def _plant_weights(summary):
+    """The campaign's plant weights, or, in a summary written before they were kept, its model's."""
+    from ..model import load_model
+    from ..sim.campaign import plant_weights
+
+    return summary.get("plant_weights") or plant_weights(load_model(summary["model"]))
 
 
 def campaign_folders(out_dir=OUT_DIR):
@@ -118,7 +181,7 @@ def write_campaign_report(out_dir=OUT_DIR):
                   f"<p>{html.escape(summary['description'])} <code>{html.escape(summary['file'])}</code>, seed "
                   f"{summary['seed']}, {summary['runs']} runs.{_interrupted(summary)}</p>",
                   _table(head, [_row(ref, s) for ref, s in summary["scenarios"].items()])]
-        fig = success_figure(summary["campaign"], frame)
+        fig = success_figure(summary["campaign"], frame, _plant_weights(summary))
         if fig is not None:
             figures.save(fig, root / "figures" / summary["campaign"])
             parts += [f"<img src='figures/{summary['campaign']}.png' alt='{summary['campaign']}'>",

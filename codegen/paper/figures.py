@@ -5,6 +5,7 @@ from __future__ import annotations
 import matplotlib
 
 matplotlib.use("Agg")
+matplotlib.rcParams["svg.hashsalt"] = "fbm"  # the SVG's element ids from the figure, not at random
 import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first)
 import numpy as np  # noqa: E402
 
@@ -200,10 +201,11 @@ def _draw_arm(ax, q, lengths, model):
 
 
 def save(fig, path_stem):
-    """Write ``<stem>.png`` and ``<stem>.svg``; return the PNG path."""
+    """Write ``<stem>.png`` and ``<stem>.svg``, the same bytes for the same figure (no date in the
+    SVG, its ids fixed); return the PNG path."""
     path_stem.parent.mkdir(parents=True, exist_ok=True)
     png = path_stem.with_suffix(".png")
     save_figure(fig, png, dpi=110)
-    save_figure(fig, path_stem.with_suffix(".svg"))
+    save_figure(fig, path_stem.with_suffix(".svg"), metadata={"Date": None})
     plt.close(fig)
     return png

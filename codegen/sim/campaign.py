@@ -408,6 +408,21 @@ def _interrupted_detail(campaign, summary, out_dir):
             "recorded as cancelled)")
 
 
+def plant_weights(model):
+    """Per drawn plant scale the report plots success against (a family), the weight of each of
+    its entries in the family's error, the relative error of a weighted total ``sum_i w_i s_i /
+    sum_i w_i - 1`` (:func:`codegen.paper.campaigns.family_error`): a body's nominal mass (the error is that of the total mass) and the trace of its
+    rotational inertia about its centre of mass (of the bodies' summed inertia), the bodies in the
+    order of the plant vector (one per joint, as ``fd_param`` reads them); 1 for each flexible
+    coordinate's stiffness and damping and each joint's damping (the mean scale: each is a
+    spring or damper of its own, in units of its own)."""
+    bodies = [model.pin_model.inertias[j + 1] for j in range(model.nv)]
+    return {"plant_mass_scale": [float(b.mass) for b in bodies],
+            "plant_inertia_scale": [float(np.trace(b.inertia)) for b in bodies],
+            "plant_stiffness_scale": [1.0] * model.k, "plant_damping_scale": [1.0] * model.k,
+            "plant_joint_damping_scale": [1.0] * model.n}
+
+
 def _p95(values):
     values = [v for v in values if v is not None and math.isfinite(v)]
     return float(np.percentile(values, 95)) if values else None
@@ -418,7 +433,8 @@ def summarise(campaign, frame, interrupted=False):
     interruption, the failed runs, the runs that completed their motion, successes (completed,
     final tip error under 1 mm) and their rate, breakdowns, the 95th percentiles of the peak base
     deflection and of the largest tip error over the runs that ran. Over the campaign: its runs
-    (every row), those that finished, and whether it was interrupted."""
+    (every row), those that finished, whether it was interrupted, and the model's
+    :func:`plant_weights` (the report's plots read the drawn plants with them)."""
     per = {}
     for scenario in campaign.scenarios:
         rows = frame[frame["scenario"] == scenario.ref]
@@ -435,7 +451,8 @@ def summarise(campaign, frame, interrupted=False):
     return {"campaign": campaign.name, "file": relative(campaign.path), "description": campaign.description,
             "model": campaign.model.name, "seed": campaign.seed, "draws": campaign.runs,
             "grid_points": len(_grid_points(campaign)), "runs": int(len(frame)),
-            "finished": sum(s["runs"] for s in per.values()), "interrupted": bool(interrupted), "scenarios": per}
+            "finished": sum(s["runs"] for s in per.values()), "interrupted": bool(interrupted), "scenarios": per,
+            "plant_weights": plant_weights(campaign.model)}
 
 
 def write_results(campaign, frame, summary, out_dir=OUT_DIR):
