@@ -162,9 +162,9 @@ def _cmd_campaign(args):
 
 def _cmd_campaign_report(args):
     from .paper.campaigns import write_campaign_report
-    from .paths import relative
+    from .paths import shown
 
-    print(f"report: {relative(write_campaign_report(args.out))}")
+    print(f"report: {shown(write_campaign_report(args.out))}")
 
 
 def _cmd_singularity_map(args):

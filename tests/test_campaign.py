@@ -332,18 +332,18 @@ def test_a_signal_during_the_write_waits_for_both_files(built, tmp_path, monkeyp
 
 
 def _known_frame():
-    """Two laws on 90 draws of two bodies of masses 1 and 3, whose scales ``(1 + e - 3 d, 1 + e + d)``
-    make the total mass ``4 (1 + e)``: an error of exactly ``e`` whatever ``d``. ``e`` is -4 % and
-    +4 % once each (the range: 8 bins of 1 %) and the centre of bin b (-3.5 % + b %) 12 times,
-    3 times for bin 6. Law A succeeds where e < 0; law B everywhere but 4 of the 12 runs of bin 5.
-    Per bin: runs [13, 12, 12, 12, 12, 12, 3, 13]; A's successes [13, 12, 12, 12, 0, 0, 0, 0], B's
+    """Two laws on 90 draws of two bodies of weights 1/4 and 3/4, whose scales ``(1 + e - 3 d,
+    1 + e + d)`` make an error of exactly ``e`` whatever ``d``. ``e`` is -4 % and +4 % once each
+    (the range: 8 bins of 1 %) and the centre of bin b (-3.5 % + b %) 12 times, 3 times for bin 6.
+    Law A succeeds where e < 0; law B everywhere but 4 of the 12 runs of bin 5. Per bin: runs
+    [13, 12, 12, 12, 12, 12, 3, 13]; A's successes [13, 12, 12, 12, 0, 0, 0, 0], B's
     [13, 12, 12, 12, 12, 8, 3, 13]."""
     import pandas as pd
 
     errors = [-0.04, 0.04] + [-0.035 + 0.01 * b for b in range(8) for _ in range(3 if b == 6 else 12)]
     rows = []
     for i, e in enumerate(errors):
-        d = 0.01 * ((7 * i) % 5 - 2)  # moves mass between the bodies, not the total
+        d = 0.01 * ((7 * i) % 5 - 2)  # moves weight between the bodies, not the error
         in_bin = sum(1 for x in errors[:i] if x == e)
         for law, success in (("A", e < 0), ("B", not (abs(e - 0.015) < 1e-12 and in_bin < 4))):
             rows.append({"law": law, "status": "ok", "success": success, "p.plant_mass_scale": [1 + e - 3 * d, 1 + e + d],
@@ -351,13 +351,13 @@ def _known_frame():
     return pd.DataFrame(rows), np.array(errors)
 
 
-def test_success_against_the_total_mass_error_on_a_frame_known_in_closed_form():
+def test_success_against_the_plant_error_on_a_frame_known_in_closed_form():
     from codegen.paper.campaigns import MIN_RUNS, family_error, success_against
 
     frame, errors = _known_frame()
     a = frame[frame["law"] == "A"]
-    assert np.allclose(family_error(a["p.plant_mass_scale"], [1.0, 3.0]), errors, rtol=0, atol=1e-15)
-    edges, laws = success_against(frame, "plant_mass_scale", [1.0, 3.0])
+    assert np.allclose(family_error(a["p.plant_mass_scale"], [0.25, 0.75]), errors, rtol=0, atol=1e-15)
+    edges, laws = success_against(frame, "plant_mass_scale", [0.25, 0.75])
     assert np.allclose(edges, np.linspace(-0.04, 0.04, 9), rtol=0, atol=1e-15)
     runs = [13, 12, 12, 12, 12, 12, 3, 13]
     assert sorted(laws) == ["A", "B"]
@@ -386,23 +386,33 @@ def test_wilson_interval_solves_its_quadratic():
     assert Z95 == pytest.approx(norm.ppf(0.975), rel=1e-12)
 
 
-def test_plant_weights_are_the_urdf_masses_and_inertias_in_joint_order(built):
-    """planar3's bodies, read from its URDF with ElementTree (not Pinocchio): the child link of each
-    moving joint, in order; the mass and the trace of the inertia about the centre of mass."""
-    import xml.etree.ElementTree as ET
+@pytest.mark.parametrize("name", ["planar3", "jemrms_sfa"])
+def test_the_mass_and_inertia_errors_are_the_mean_change_of_the_mass_matrix_diagonal(name):
+    """The weights' error against the mass matrix of the drawn plant itself: Pinocchio's CRBA on the
+    model with each body's mass scaled (centre of mass kept) or its inertia about the centre of
+    mass scaled, as fd_param scales them; the mean of M_jj' / M_jj - 1 at the start posture. The
+    weights of the two families add up to 1 (every M_jj is the sum of the bodies' shares)."""
+    import pinocchio as pin
 
     from codegen.model import load_model
+    from codegen.paper.campaigns import family_error
 
-    model = load_model("planar3")
-    root = ET.parse(model.urdf).getroot()
-    links = {link.get("name"): link for link in root.iter("link")}
-    bodies = [links[j.find("child").get("link")] for j in root.iter("joint") if j.get("type") != "fixed"]
-    masses = [float(b.find("inertial/mass").get("value")) for b in bodies]
-    traces = [sum(float(b.find("inertial/inertia").get(a)) for a in ("ixx", "iyy", "izz")) for b in bodies]
+    model = load_model(name)
     weights = cmp.plant_weights(model)
-    assert weights["plant_mass_scale"] == pytest.approx(masses, rel=1e-12)
-    assert weights["plant_inertia_scale"] == pytest.approx(traces, rel=1e-12)
-    assert weights["plant_stiffness_scale"] == [1.0] * model.k and weights["plant_joint_damping_scale"] == [1.0] * model.n
+    assert sum(weights["plant_mass_scale"]) + sum(weights["plant_inertia_scale"]) == pytest.approx(1.0, rel=1e-12)
+    nominal = np.diag(pin.crba(model.pin_model, model.pin_model.createData(), model.q_rest))
+    rng = np.random.default_rng(3)
+    for family in ("plant_mass_scale", "plant_inertia_scale"):
+        scales = rng.uniform(0.8, 1.2, model.nv)
+        drawn = model.pin_model.copy()
+        for j, s in enumerate(scales, start=1):
+            body = drawn.inertias[j]
+            mass, inertia = (body.mass * s, body.inertia) if family == "plant_mass_scale" else (body.mass, body.inertia * s)
+            drawn.inertias[j] = pin.Inertia(mass, body.lever, inertia)
+        changed = np.diag(pin.crba(drawn, drawn.createData(), model.q_rest))
+        assert family_error([scales], weights[family])[0] == pytest.approx(np.mean(changed / nominal - 1), rel=1e-9, abs=1e-15)
+    assert weights["plant_stiffness_scale"] == [1.0 / model.k] * model.k
+    assert weights["plant_joint_damping_scale"] == [1.0 / model.n] * model.n
 
 
 def test_the_success_figure_is_the_same_bytes_every_time(tmp_path):
@@ -410,7 +420,7 @@ def test_the_success_figure_is_the_same_bytes_every_time(tmp_path):
     from codegen.paper.campaigns import success_figure
 
     frame, _ = _known_frame()
-    weights = {"plant_mass_scale": [1.0, 3.0], "plant_stiffness_scale": [1.0]}
+    weights = {"plant_mass_scale": [0.25, 0.75], "plant_stiffness_scale": [1.0]}
     for name in ("a", "b"):
         figures.save(success_figure("known", frame, weights), tmp_path / name)
     for suffix in (".png", ".svg"):

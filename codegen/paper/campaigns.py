@@ -4,12 +4,12 @@
 Per campaign: per scenario the runs, the failed runs (the engine's), the success rate (completed,
 final tip error under 1 mm), the breakdowns, the 95th percentiles of the peak base deflection and
 of the largest tip error; and, per drawn plant family (masses, inertias, base stiffness and
-damping, joint damping), the success rate of each law against the family's error as one number
-per run: the relative error of the total mass, of the bodies' summed rotational inertia, of the
-mean stiffness or damping scale (:func:`codegen.sim.campaign.plant_weights`), signed. The runs
-are binned in :data:`BINS` equal-width bins over the error's range, each bin's rate drawn with
-its 95 % Wilson interval, the runs per bin as bars, a bin with fewer than :data:`MIN_RUNS` runs
-of a law hollow and without interval.
+damping, joint damping), the success rate of each law against the family's error as one signed
+number per run: for the masses and the inertias the mean relative change of the mass matrix's
+diagonal at the start posture they make, for the springs and dampers the mean scale error
+(:func:`codegen.sim.campaign.plant_weights`). The runs are binned in :data:`BINS` equal-width
+bins over the error's range, each bin's rate drawn with its 95 % Wilson interval, the runs per
+bin as bars, a bin with fewer than :data:`MIN_RUNS` runs of a law hollow and without interval.
 """
 
 from __future__ import annotations
@@ -26,10 +26,10 @@ from . import figures
 _CSS = """body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}
 table{border-collapse:collapse;margin:0.5em 0}td,th{border:1px solid #bbb;padding:3px 8px;font-size:90%}
 th{background:#eee}img{max-width:100%}code{background:#f4f4f4}"""
-#: What a family's error is, for the axis.
-FAMILY_ERRORS = {"plant_mass_scale": "total mass", "plant_inertia_scale": "summed rotational inertia",
-                 "plant_stiffness_scale": "mean base stiffness", "plant_damping_scale": "mean base damping",
-                 "plant_joint_damping_scale": "mean joint damping"}
+#: What a family's error is, for the axis (M_jj: the mass matrix's diagonal at the start posture).
+FAMILY_ERRORS = {"plant_mass_scale": "masses: mean change of M_jj", "plant_inertia_scale": "inertias: mean change of M_jj",
+                 "plant_stiffness_scale": "base stiffness: mean change", "plant_damping_scale": "base damping: mean change",
+                 "plant_joint_damping_scale": "joint damping: mean change"}
 #: Equal-width bins over a family's error, and the runs of a law a bin needs for its rate to be
 #: drawn with an interval (with 10 runs a 95 % interval is still about 0.5 wide).
 BINS, MIN_RUNS = 8, 10
@@ -38,12 +38,11 @@ Z95 = 1.959963984540054
 
 
 def family_error(values, weights):
-    """Per run, the signed relative error of a weighted total, ``sum_i w_i s_i / sum_i w_i - 1``,
-    for each run's drawn scales ``s`` (a row of ``values``: a list per run, or one number for
-    every entry)."""
+    """Per run, the family's signed error ``sum_i w_i (s_i - 1)`` for the run's drawn scales ``s``
+    (a row of ``values``: a list per run, or one number for every entry)."""
     weights = np.asarray(weights, float)
     scales = np.array([np.broadcast_to(np.asarray(v, float), weights.shape) for v in values])
-    return scales @ weights / weights.sum() - 1.0
+    return (scales - 1.0) @ weights
 
 
 def bin_edges(errors, bins=BINS):
@@ -101,9 +100,10 @@ def success_figure(name, frame, weights):
     fig, axes = plt.subplots(1, len(panels), figsize=(4.6 * len(panels), 3.8), squeeze=False, constrained_layout=True)
     for ax, (family, (edges, laws)) in zip(axes[0], panels):
         _success_panel(ax, family, edges, laws)
-    axes[0][0].legend(fontsize=7, loc="lower left")
-    fig.suptitle(f"{name}: success against the plant's error ({BINS} bins, 95 % intervals; hollow: "
-                 f"fewer than {MIN_RUNS} runs; bars: runs per bin)", fontsize=9)
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncols=len(labels), fontsize=8)
+    fig.suptitle(f"{name}: success against the plant's error (M_jj: the mass matrix's diagonal at the start; "
+                 f"{BINS} bins, 95 % intervals; hollow: fewer than {MIN_RUNS} runs; bars: runs per bin)", fontsize=9)
     return fig
 
 
@@ -122,7 +122,7 @@ def _success_panel(ax, family, edges, laws):
         spread = np.clip([rate[enough] - low, high - rate[enough]], 0.0, None)  # rounding at a rate of 0 or 1
         line = ax.errorbar(x[enough], 100 * rate[enough], yerr=100 * spread, fmt="o-", ms=4, lw=1, capsize=2, label=law)
         ax.plot(x[few], 100 * rate[few], "o", mfc="none", color=line[0].get_color(), ms=4)
-    ax.set(xlabel=f"error of the {FAMILY_ERRORS[family]} (%)", ylabel="success (%)", ylim=(-5, 105))
+    ax.set(xlabel=f"{FAMILY_ERRORS[family]} (%)", ylabel="success (%)", ylim=(-5, 105))
     ax.grid(alpha=0.3)
 
 

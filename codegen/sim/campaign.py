@@ -410,17 +410,33 @@ def _interrupted_detail(campaign, summary, out_dir):
 
 def plant_weights(model):
     """Per drawn plant scale the report plots success against (a family), the weight of each of
-    its entries in the family's error, the relative error of a weighted total ``sum_i w_i s_i /
-    sum_i w_i - 1`` (:func:`codegen.paper.campaigns.family_error`): a body's nominal mass (the error is that of the total mass) and the trace of its
-    rotational inertia about its centre of mass (of the bodies' summed inertia), the bodies in the
-    order of the plant vector (one per joint, as ``fd_param`` reads them); 1 for each flexible
-    coordinate's stiffness and damping and each joint's damping (the mean scale: each is a
-    spring or damper of its own, in units of its own)."""
-    bodies = [model.pin_model.inertias[j + 1] for j in range(model.nv)]
-    return {"plant_mass_scale": [float(b.mass) for b in bodies],
-            "plant_inertia_scale": [float(np.trace(b.inertia)) for b in bodies],
-            "plant_stiffness_scale": [1.0] * model.k, "plant_damping_scale": [1.0] * model.k,
-            "plant_joint_damping_scale": [1.0] * model.n}
+    its entries in the family's error ``sum_i w_i (s_i - 1)`` (:func:`codegen.paper.campaigns.
+    family_error`).
+
+    Masses and inertias: the bodies' shares of the mass matrix's diagonal at the start posture
+    (``q_rest``), through the body's mass (``m_b |J_c,b e_j|^2``, its centre of mass's Jacobian)
+    and through its rotational inertia (``(J_w,b e_j)^T I_b J_w,b e_j``), each over ``M_jj`` and
+    averaged over the coordinates ``j``. The error is then the mean relative change of ``M_jj``,
+    the inertia each coordinate sees, that the family's scales make (exactly: ``M`` is linear in a
+    body's mass and inertia about its fixed centre of mass), unit-free with prismatic and revolute
+    coordinates together; a body that does not rotate (planar3's base) weighs nothing through its
+    inertia, a massless one nothing through its mass. The bodies in the order of the plant vector,
+    one per joint, as ``fd_param`` reads them. Stiffness and damping of the base, damping of the
+    joints: ``1 / count`` each (the mean scale error: each a spring or damper of its own)."""
+    import pinocchio as pin
+
+    pm, data = model.pin_model, model.pin_model.createData()
+    diagonal = np.diag(pin.crba(pm, data, model.q_rest))
+    pin.computeJointJacobians(pm, data, model.q_rest)
+    through_mass, through_inertia = [], []
+    for joint in range(1, model.nv + 1):
+        body, jacobian = pm.inertias[joint], pin.getJointJacobian(pm, data, joint, pin.ReferenceFrame.LOCAL)
+        linear, angular = jacobian[:3] - pin.skew(body.lever) @ jacobian[3:], jacobian[3:]
+        through_mass.append(float(np.mean(body.mass * (linear ** 2).sum(axis=0) / diagonal)))
+        through_inertia.append(float(np.mean(np.einsum("ij,ik,kj->j", angular, body.inertia, angular) / diagonal)))
+    return {"plant_mass_scale": through_mass, "plant_inertia_scale": through_inertia,
+            "plant_stiffness_scale": [1.0 / model.k] * model.k, "plant_damping_scale": [1.0 / model.k] * model.k,
+            "plant_joint_damping_scale": [1.0 / model.n] * model.n}
 
 
 def _p95(values):
