@@ -319,6 +319,10 @@ def render(result):
       "BENCH_ROUNDS=101` for more rounds; `.venv/bin/python bench/run.py --help` for the other options; "
       "`.venv/bin/python bench/report.py` rewrites this file from `out/bench.json`. The smoke test is "
       "`tests/test_bench.py`.")
+    if "campaign_throughput" in result:  # bench/campaign.py's key, and its section (make bench-campaign)
+        from campaign import render as campaign_section
+
+        return w.text().rstrip("\n") + "\n\n" + campaign_section(result["campaign_throughput"])
     return w.text()
 
 

@@ -51,8 +51,10 @@ BENCH_EXES := $(foreach m,$(BENCH_MODELS),$(foreach b,$(BENCH_BUILDS),$(BENCH_DI
 
 bench-build: $(BENCH_EXES)
 
-# bench/run.py writes docs/performance.md whole; bench/campaign.py then replaces its own section
-# ("Campaign throughput": SIL runs bare against the campaign engine on one and two local workers).
+# bench/run.py writes out/bench.json and docs/performance.md whole; bench/campaign.py then adds its
+# key (campaign_throughput) to out/bench.json and replaces its own section ("Campaign throughput":
+# the campaign engine on one and two local workers against the same runs bare, and the machine's
+# own ceiling, the bare SIL one and two processes at a time).
 bench: bench-build runtime
 	$(PY) bench/run.py --models $(BENCH_MODELS) --rounds $(BENCH_ROUNDS) \
 		--generic-flags "$(CC) $(GEN_CFLAGS); $(BENCH_GENERIC_CXX) $(BENCH_GENERIC_OPT)" \

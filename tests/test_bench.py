@@ -10,6 +10,7 @@ under `make test`, which builds them first).
 from __future__ import annotations
 
 import json
+import statistics
 import subprocess
 import sys
 
@@ -117,3 +118,29 @@ def test_a_missed_target_is_not_rounded_onto_it():
     assert _against(4.0004, 4.0) == "4"
     assert _against(1.4999, 1.5) == "1.4999"
     assert _against(None, 4.0) == "n/a"
+
+
+def test_campaign_throughput_takes_its_ratios_within_rounds_and_from_the_fastest():
+    """bench/campaign.py on made-up times: the rounds keep each pair of ways adjacent, every ratio
+    is taken within a round (its median and range), and "best" is the ratio of the fastest rounds."""
+    import campaign as bench_campaign
+
+    units = [("1 worker", "2 workers"), ("SIL alone", "SIL, 2 at once"), ("bare",)]
+    for order in bench_campaign._rounds(units, 6):
+        assert sorted(order) == sorted(w for u in units for w in u)
+        for first, second in units[:2]:
+            assert abs(order.index(first) - order.index(second)) == 1
+    # round r: the machine slowed by (1 + r) for everything; the engine's speed-up 1.8, 1.6, 1.75;
+    # the ceiling 2.0, 1.6, 1.9
+    speedups, ceilings = (1.8, 1.6, 1.75), (2.0, 1.6, 1.9)
+    rounds = [{"bare": 9.0 * (1 + r), "1 worker": 10.0 * (1 + r), "2 workers": 10.0 * (1 + r) / speedups[r],
+               "SIL alone": 8.0 * (1 + r), "SIL, 2 at once": 8.0 * (1 + r) / ceilings[r]} for r in range(3)]
+    c = bench_campaign.summarise(rounds, 40)
+    assert c["speedup_2"] == pytest.approx(1.75) and c["speedup_2_range"] == pytest.approx([1.6, 1.8])
+    assert c["ceiling_2"] == pytest.approx(1.9)
+    assert c["efficiency_2"] == pytest.approx(statistics.median([1.8 / 2.0, 1.0, 1.75 / 1.9]))
+    assert c["per_core_1"] == pytest.approx(0.9) and c["per_core_2"] == pytest.approx(0.9 * 1.75 / 2)
+    # the fastest rounds: bare, 1 worker and SIL alone in round 0; 2 workers and 2 SIL at once too
+    assert c["best"]["speedup_2"] == pytest.approx(1.8) and c["best"]["ceiling_2"] == pytest.approx(2.0)
+    assert c["per_run_ms"]["SIL alone"] == pytest.approx(1e3 * 16.0 / 40)
+    assert c["targets_met"] == {"per_core_1": True, "speedup_2": True, "speedup_2_measurable": True}
