@@ -191,8 +191,9 @@ def render(result):
              "two SIL ways, and every ratio is taken within a round; medians over the rounds, in brackets their "
              "range and the ratio of each way's fastest round (best: the round other jobs disturbed least, as "
              f"they only ever add time). Load average before {result['load_before']}, after {result['load_after']} "
-             "(other jobs may share the 2 cores: two processes can at most double the throughput of one, so a "
-             "ceiling above 2 says that other jobs slowed the one-at-a-time rounds more than the others). Starting "
+             "(other jobs may share the 2 cores; two processes can at most double the throughput of one on "
+             "them, so a ceiling above 2 says that one run at a time went slower per run than two at a time, "
+             "other jobs taking more from the former). Starting "
              f"the two local clusters took {result['cluster_start']:.1f} s (not in the times).", "",
              "- **speed-up, 2 workers**: one worker's time over two workers' (target >= 1.7);",
              "- **the machine's ceiling**: the SIL alone one process at a time over two at a time, the speed-up "

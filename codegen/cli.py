@@ -284,7 +284,11 @@ def build_parser():
     p.set_defaults(run=_cmd_sweep)
 
     p = sub.add_parser("campaign", help="a grid or Monte Carlo of SIL runs over scenarios and parameter "
-                                        "distributions, on Dask; results in <out>/campaigns/<name>/")
+                                        "distributions, on Dask; results in <out>/campaigns/<name>/",
+                       description="Run campaign files (docs/campaigns.md) on a Dask cluster; results in "
+                                   "<out>/campaigns/<name>/runs.parquet and summary.json. Ctrl-C (or SIGTERM) "
+                                   "writes the runs that finished, records the others as cancelled, and exits "
+                                   "with 128 + the signal (130 for Ctrl-C).")
     p.add_argument("files", nargs="+", type=Path, metavar="FILE", help="campaign files (.toml, docs/campaigns.md)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     _add_engine_options(p)
