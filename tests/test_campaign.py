@@ -150,6 +150,27 @@ def test_a_killed_worker_loses_no_run(built, tmp_path):
         _same_metrics(row, _one_by_one(campaign, row, tmp_path / "single"))
 
 
+def _worker_settings():
+    import signal as worker_signal
+
+    import dask
+
+    from codegen.sim.engine import LOCAL_CONFIG
+
+    return {key: dask.config.get(key) for key in LOCAL_CONFIG}, worker_signal.getsignal(worker_signal.SIGINT)
+
+
+def test_the_local_workers_run_with_the_engine_settings_and_ignore_sigint(client):
+    """What the engine sets for its local cluster reaches the worker processes (Dask's nanny hands
+    them its configuration), and every worker ignores SIGINT (the preload)."""
+    from codegen.sim.engine import LOCAL_CONFIG
+
+    settings = client.run(_worker_settings)
+    assert len(settings) == 2
+    for config, sigint in settings.values():
+        assert config == LOCAL_CONFIG and sigint == signal.SIG_IGN
+
+
 def test_a_task_whose_worker_dies_every_time_is_recorded_as_failed(built):
     """os._exit(3) kills the worker that runs it: tried twice (allowed_failures = 1), then recorded
     with the reason."""
