@@ -330,6 +330,30 @@ def test_a_stopped_campaign_writes_the_runs_that_finished(built, tmp_path, signu
     assert f"Interrupted: {len(finished)} of {len(specs)} runs finished" in write_campaign_report(out).read_text()
 
 
+def test_a_campaign_stopped_before_any_run_finished_writes_nothing(built, tmp_path, monkeypatch):
+    """Stopped with no result back: the results of an earlier run of the file stay as they were."""
+    import pandas as pd
+
+    import codegen.sim.engine as engine
+
+    campaign = cmp.load_campaign(_write(tmp_path, SMALL.format(runs=2)))
+    folder = cmp.write_results(campaign, pd.DataFrame({"run": ["earlier"]}), {"campaign": "earlier"}, tmp_path)
+
+    class NoWorkers:
+        def scheduler_info(self):
+            return {"workers": {"w1": {}, "w2": {}}}
+
+    def stopped(client, function, specs, failed, **options):
+        raise engine.TasksInterrupted(signal.SIGINT, [None] * len(specs))
+
+    monkeypatch.setattr(engine, "run_tasks", stopped)
+    with pytest.raises(cmp.CampaignInterrupted) as e:
+        cmp.run_campaign(campaign, NoWorkers(), out_dir=tmp_path, progress=False)
+    assert e.value.signum == signal.SIGINT and e.value.detail == "campaign small: no run had finished; nothing written"
+    frame, summary = cmp.load_results(folder)
+    assert list(frame["run"]) == ["earlier"] and summary == {"campaign": "earlier"}
+
+
 def test_a_signal_during_the_write_waits_for_both_files(built, tmp_path, monkeypatch):
     """A Ctrl-C between runs.parquet and summary.json is held back until both are written: the
     pair is never one campaign's table and another's summary."""
