@@ -6,6 +6,7 @@ measures evaluated posture by posture."""
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -149,6 +150,27 @@ def test_a_killed_worker_loses_no_run(built, tmp_path):
         _same_metrics(row, _one_by_one(campaign, row, tmp_path / "single"))
 
 
+def _worker_settings():
+    import signal as worker_signal
+
+    import dask
+
+    from codegen.sim.engine import LOCAL_CONFIG
+
+    return {key: dask.config.get(key) for key in LOCAL_CONFIG}, worker_signal.getsignal(worker_signal.SIGINT)
+
+
+def test_the_local_workers_run_with_the_engine_settings_and_ignore_sigint(client):
+    """What the engine sets for its local cluster reaches the worker processes (Dask's nanny hands
+    them its configuration), and every worker ignores SIGINT (the preload)."""
+    from codegen.sim.engine import LOCAL_CONFIG
+
+    settings = client.run(_worker_settings)
+    assert len(settings) == 2
+    for config, sigint in settings.values():
+        assert config == LOCAL_CONFIG and sigint == signal.SIG_IGN
+
+
 def test_a_task_whose_worker_dies_every_time_is_recorded_as_failed(built):
     """os._exit(3) kills the worker that runs it: tried twice (allowed_failures = 1), then recorded
     with the reason."""
@@ -167,12 +189,20 @@ def test_a_failing_run_is_retried_then_recorded_as_failed(client, tmp_path):
     assert "dt must be in [1e-6, 0.1] s" in rows[1]["error"] and rows[1]["success"] is False
 
 
-def test_chunks_keep_every_run_once_and_in_order():
-    specs = list(range(1000))
-    for workers in (1, 2, 7):
-        parts = cmp.chunks(specs, workers)
-        assert [x for part in parts for x in part] == specs
-        assert max(map(len, parts)) <= 16 and (len(parts) >= 8 * workers or len(parts[0]) == 1)
+@pytest.mark.parametrize("runs", [1, 3, 24, 96, 1000])
+@pytest.mark.parametrize("workers", [1, 2, 7])
+def test_chunks_keep_every_run_once_in_order_and_shrink_to_the_end(runs, workers):
+    specs = list(range(runs))
+    parts = cmp.chunks(specs, workers)
+    assert [x for part in parts for x in part] == specs
+    sizes = [len(p) for p in parts]
+    assert sizes == sorted(sizes, reverse=True) and max(sizes) <= 16 and min(sizes[:-1], default=2) >= 2
+    left = runs
+    for size in sizes:  # none takes more than a quarter of a worker's share of what is left, or 2
+        assert size <= max(2, left / (2 * workers)), (sizes, left)
+        left -= size
+    if runs >= 2 * workers * 16:
+        assert sizes[0] == 16
 
 
 BAD_FILES = [
@@ -212,6 +242,234 @@ def test_the_command_line_prints_one_line_and_no_traceback(tmp_path, built):
     result = subprocess.run([sys.executable, "-m", "codegen.cli", "campaign", str(tmp_path / "missing.toml")],
                             capture_output=True, text=True, cwd=REPO_ROOT, timeout=120)
     assert result.returncode == 1 and "campaign file not found" in result.stderr and "Traceback" not in result.stderr
+
+
+#: Full-length runs of the slow path (about 10 ms of SIL each here): enough of them that a signal
+#: sent after the first chunk lands while most runs are still to come.
+LONG = """
+description = "test: two laws on the slow path, plants drawn, stopped part way"
+scenarios = ["planar3/slow_vs_off", "planar3/slow_sr"]
+seed = 7
+runs = 100
+
+[parameters]
+plant_mass_scale = {uniform = [0.9, 1.1]}
+sensor_base_noise = {value = 1e-6}
+"""
+
+
+def _stderr_until(process, finished, timeout=120):
+    """Read the progress bar of ``fbm campaign`` from ``process`` until it counts ``finished``
+    runs; what was read."""
+    import time
+
+    os.set_blocking(process.stderr.fileno(), False)
+    text, deadline = "", time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        text += (process.stderr.read() or b"").decode()
+        counts = re.findall(r"\] (\d+) of \d+", text)
+        if counts and int(counts[-1]) >= finished:
+            return text
+        assert process.poll() is None, f"fbm campaign ended before {finished} runs: {text}"
+        time.sleep(0.01)
+    raise AssertionError(f"no {finished} runs in {timeout} s: {text}")
+
+
+@pytest.mark.parametrize("signum, to_group", [(signal.SIGINT, True), (signal.SIGTERM, False)],
+                         ids=["ctrl-c to the process group", "sigterm"])
+def test_a_stopped_campaign_writes_the_runs_that_finished(built, tmp_path, signum, to_group):
+    """Ctrl-C at a terminal (SIGINT to every process of the command: client, workers, SILs) or
+    SIGTERM to fbm, sent twice, once a chunk has finished: the results hold every run, those that
+    finished equal to the same runs done alone and the others cancelled with no metrics; the
+    summary says so; one line, no traceback, 128 + the signal; the cluster's processes gone."""
+    import psutil
+
+    path = _write(tmp_path, LONG, "long")
+    out = tmp_path / "out"
+    process = subprocess.Popen([sys.executable, "-m", "codegen.cli", "campaign", str(path), "--out", str(out)],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=REPO_ROOT, start_new_session=True)
+    try:
+        seen = _stderr_until(process, 1)
+        cluster = psutil.Process(process.pid).children(recursive=True)
+        for _ in range(2):
+            os.killpg(process.pid, signum) if to_group else process.send_signal(signum)
+        os.set_blocking(process.stderr.fileno(), True)
+        _, rest = process.communicate(timeout=120)
+    finally:
+        process.kill()
+    stderr = seen + rest.decode()
+    _, alive = psutil.wait_procs(cluster, timeout=30)
+    assert not alive, f"left running: {alive}"
+    assert process.returncode == 128 + signum, stderr
+    assert "Traceback" not in stderr, stderr
+    campaign = cmp.load_campaign(path)
+    specs = {s["run"]: s for s in cmp.run_specs(campaign, tmp_path)}
+    frame, summary = cmp.load_results(out / "campaigns" / "long")
+    finished = frame[frame["status"] != "cancelled"]
+    counted = int(re.findall(r"\] (\d+) of", stderr)[-1])
+    assert sorted(frame["run"]) == sorted(specs) and 1 <= counted <= len(finished) < len(specs)
+    message = (f"fbm: {'interrupted' if signum == signal.SIGINT else 'stopped by SIGTERM'}: campaign long: "
+               f"{len(finished)} of {len(specs)} runs finished, written to {out / 'campaigns' / 'long'}/ "
+               f"(the other {len(specs) - len(finished)} recorded as cancelled)")
+    assert stderr.strip().splitlines()[-1] == message, stderr
+    assert summary["interrupted"] and summary["runs"] == len(specs) and summary["finished"] == len(finished)
+    for ref, s in summary["scenarios"].items():
+        mine = frame[frame["scenario"] == ref]
+        assert s["runs"] == (mine["status"] != "cancelled").sum() and s["cancelled"] == (mine["status"] == "cancelled").sum()
+    assert (finished["status"] == "ok").all(), finished["error"].tolist()
+    for _, row in finished.iterrows():
+        scenario = load_scenario(row["scenario"]).with_params(row["run"], log_every=0, **specs[row["run"]]["values"])
+        _same_metrics(row, run_scenario(scenario, out_dir=tmp_path / "single", progress=False))
+    cancelled = frame[frame["status"] == "cancelled"]
+    assert cancelled["outcome"].isna().all() and cancelled["wall_time"].isna().all() and not cancelled["success"].any()
+    assert (cancelled["error"] == f"cancelled: the campaign was stopped by {signal.Signals(signum).name}").all()
+    for _, row in cancelled.iterrows():  # the draws of the runs not run are kept
+        assert row["p.plant_mass_scale"].tolist() == list(specs[row["run"]]["values"]["plant_mass_scale"])
+    from codegen.paper.campaigns import write_campaign_report
+
+    assert f"Interrupted: {len(finished)} of {len(specs)} runs finished" in write_campaign_report(out).read_text()
+
+
+def test_a_campaign_stopped_before_any_run_finished_writes_nothing(built, tmp_path, monkeypatch):
+    """Stopped with no result back: the results of an earlier run of the file stay as they were."""
+    import pandas as pd
+
+    import codegen.sim.engine as engine
+
+    campaign = cmp.load_campaign(_write(tmp_path, SMALL.format(runs=2)))
+    folder = cmp.write_results(campaign, pd.DataFrame({"run": ["earlier"]}), {"campaign": "earlier"}, tmp_path)
+
+    class NoWorkers:
+        def scheduler_info(self):
+            return {"workers": {"w1": {}, "w2": {}}}
+
+    def stopped(client, function, specs, failed, **options):
+        raise engine.TasksInterrupted(signal.SIGINT, [None] * len(specs))
+
+    monkeypatch.setattr(engine, "run_tasks", stopped)
+    with pytest.raises(cmp.CampaignInterrupted) as e:
+        cmp.run_campaign(campaign, NoWorkers(), out_dir=tmp_path, progress=False)
+    assert e.value.signum == signal.SIGINT and e.value.detail == "campaign small: no run had finished; nothing written"
+    frame, summary = cmp.load_results(folder)
+    assert list(frame["run"]) == ["earlier"] and summary == {"campaign": "earlier"}
+
+
+def test_a_signal_during_the_write_waits_for_both_files(built, tmp_path, monkeypatch):
+    """A Ctrl-C between runs.parquet and summary.json is held back until both are written: the
+    pair is never one campaign's table and another's summary."""
+    import pandas as pd
+
+    campaign = cmp.load_campaign(_write(tmp_path, SMALL.format(runs=1)))
+    cmp.write_results(campaign, pd.DataFrame({"run": ["old"]}), {"campaign": "old"}, tmp_path)
+    write_text = cmp.write_text
+
+    def signalled_then_written(path, text):
+        os.kill(os.getpid(), signal.SIGINT)
+        write_text(path, text)
+
+    monkeypatch.setattr(cmp, "write_text", signalled_then_written)
+    with pytest.raises(KeyboardInterrupt):
+        cmp.write_results(campaign, pd.DataFrame({"run": ["new"]}), {"campaign": "new"}, tmp_path)
+    frame, summary = cmp.load_results(tmp_path / "campaigns" / "small")
+    assert list(frame["run"]) == ["new"] and summary == {"campaign": "new"}
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert sorted(p.name for p in (tmp_path / "campaigns" / "small").iterdir()) == ["runs.parquet", "summary.json"]
+
+
+def _known_frame():
+    """Two laws on 90 draws of two bodies of weights 1/4 and 3/4, whose scales ``(1 + e - 3 d,
+    1 + e + d)`` make an error of exactly ``e`` whatever ``d``. ``e`` is -4 % and +4 % once each
+    (the range: 8 bins of 1 %) and the centre of bin b (-3.5 % + b %) 12 times, 3 times for bin 6.
+    Law A succeeds where e < 0; law B everywhere but 4 of the 12 runs of bin 5. Per bin: runs
+    [13, 12, 12, 12, 12, 12, 3, 13]; A's successes [13, 12, 12, 12, 0, 0, 0, 0], B's
+    [13, 12, 12, 12, 12, 8, 3, 13]."""
+    import pandas as pd
+
+    errors = [-0.04, 0.04] + [-0.035 + 0.01 * b for b in range(8) for _ in range(3 if b == 6 else 12)]
+    rows = []
+    for i, e in enumerate(errors):
+        d = 0.01 * ((7 * i) % 5 - 2)  # moves weight between the bodies, not the error
+        in_bin = sum(1 for x in errors[:i] if x == e)
+        for law, success in (("A", e < 0), ("B", not (abs(e - 0.015) < 1e-12 and in_bin < 4))):
+            rows.append({"law": law, "status": "ok", "success": success, "p.plant_mass_scale": [1 + e - 3 * d, 1 + e + d],
+                         "p.plant_stiffness_scale": [1.0]})
+    return pd.DataFrame(rows), np.array(errors)
+
+
+def test_success_against_the_plant_error_on_a_frame_known_in_closed_form():
+    from codegen.paper.campaigns import MIN_RUNS, family_error, success_against
+
+    frame, errors = _known_frame()
+    a = frame[frame["law"] == "A"]
+    assert np.allclose(family_error(a["p.plant_mass_scale"], [0.25, 0.75]), errors, rtol=0, atol=1e-15)
+    edges, laws = success_against(frame, "plant_mass_scale", [0.25, 0.75])
+    assert np.allclose(edges, np.linspace(-0.04, 0.04, 9), rtol=0, atol=1e-15)
+    runs = [13, 12, 12, 12, 12, 12, 3, 13]
+    assert sorted(laws) == ["A", "B"]
+    assert laws["A"][0].tolist() == runs and laws["A"][1].tolist() == [13, 12, 12, 12, 0, 0, 0, 0]
+    assert laws["B"][0].tolist() == runs and laws["B"][1].tolist() == [13, 12, 12, 12, 12, 8, 3, 13]
+    assert [n >= MIN_RUNS for n in runs] == [True] * 6 + [False, True]
+    # a family drawn with one value for every run has no spread: nothing to plot
+    assert success_against(frame, "plant_stiffness_scale", [1.0]) is None
+
+
+def test_wilson_interval_solves_its_quadratic():
+    """The Wilson bounds are the p with n (k/n - p)^2 = z^2 p (1 - p); at k = 0 the upper one is
+    z^2 / (n + z^2), at k = n the lower one n / (n + z^2)."""
+    from codegen.paper.campaigns import Z95, wilson_interval
+
+    z2 = Z95 ** 2
+    low, high = wilson_interval(0, 10)
+    assert low == pytest.approx(0.0, abs=1e-15) and high == pytest.approx(z2 / (10 + z2), rel=1e-12)
+    low, high = wilson_interval(10, 10)
+    assert low == pytest.approx(10 / (10 + z2), rel=1e-12) and high == pytest.approx(1.0, rel=1e-12)
+    for k, n in ((3, 17), (50, 200), (1, 2)):
+        for p in wilson_interval(k, n):
+            assert n * (k / n - p) ** 2 == pytest.approx(z2 * p * (1 - p), rel=1e-9)
+    from scipy.stats import norm
+
+    assert Z95 == pytest.approx(norm.ppf(0.975), rel=1e-12)
+
+
+@pytest.mark.parametrize("name", ["planar3", "jemrms_sfa"])
+def test_the_mass_and_inertia_errors_are_the_mean_change_of_the_mass_matrix_diagonal(name):
+    """The weights' error against the mass matrix of the drawn plant itself: Pinocchio's CRBA on the
+    model with each body's mass scaled (centre of mass kept) or its inertia about the centre of
+    mass scaled, as fd_param scales them; the mean of M_jj' / M_jj - 1 at the start posture. The
+    weights of the two families add up to 1 (every M_jj is the sum of the bodies' shares)."""
+    import pinocchio as pin
+
+    from codegen.model import load_model
+    from codegen.paper.campaigns import family_error
+
+    model = load_model(name)
+    weights = cmp.plant_weights(model)
+    assert sum(weights["plant_mass_scale"]) + sum(weights["plant_inertia_scale"]) == pytest.approx(1.0, rel=1e-12)
+    nominal = np.diag(pin.crba(model.pin_model, model.pin_model.createData(), model.q_rest))
+    rng = np.random.default_rng(3)
+    for family in ("plant_mass_scale", "plant_inertia_scale"):
+        scales = rng.uniform(0.8, 1.2, model.nv)
+        drawn = model.pin_model.copy()
+        for j, s in enumerate(scales, start=1):
+            body = drawn.inertias[j]
+            mass, inertia = (body.mass * s, body.inertia) if family == "plant_mass_scale" else (body.mass, body.inertia * s)
+            drawn.inertias[j] = pin.Inertia(mass, body.lever, inertia)
+        changed = np.diag(pin.crba(drawn, drawn.createData(), model.q_rest))
+        assert family_error([scales], weights[family])[0] == pytest.approx(np.mean(changed / nominal - 1), rel=1e-9, abs=1e-15)
+    assert weights["plant_stiffness_scale"] == [1.0 / model.k] * model.k
+    assert weights["plant_joint_damping_scale"] == [1.0 / model.n] * model.n
+
+
+def test_the_success_figure_is_the_same_bytes_every_time(tmp_path):
+    from codegen.paper import figures
+    from codegen.paper.campaigns import success_figure
+
+    frame, _ = _known_frame()
+    weights = {"plant_mass_scale": [0.25, 0.75], "plant_stiffness_scale": [1.0]}
+    for name in ("a", "b"):
+        figures.save(success_figure("known", frame, weights), tmp_path / name)
+    for suffix in (".png", ".svg"):
+        assert (tmp_path / f"a{suffix}").read_bytes() == (tmp_path / f"b{suffix}").read_bytes(), suffix
 
 
 def test_singularity_map_equals_numeric_pinocchio_posture_by_posture(client):

@@ -20,7 +20,8 @@ Draw ``i`` takes its numbers from ``numpy.random.default_rng([seed, i])`` in a f
 sensor seed, then the parameters by name), so the same file gives the same runs on any cluster
 and in any order. Results: ``<out>/campaigns/<name>/runs.parquet`` (one row per run: its
 parameters, seed, status and metrics) and ``summary.json``, both written whole (temporary file,
-then rename).
+then rename); a campaign stopped by Ctrl-C writes the runs that finished and records the others
+as ``cancelled`` (docs/campaigns.md, "Stopping a campaign").
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ from __future__ import annotations
 import itertools
 import json
 import math
+import signal
 import tempfile
 import time
 import tomllib
@@ -37,8 +39,9 @@ from pathlib import Path
 import numpy as np
 
 from ..emit.atomic import write_file, write_text
-from ..errors import ModelError
-from ..paths import OUT_DIR, relative
+from ..errors import Interrupted, ModelError
+from ..interrupts import deferred_interrupts
+from ..paths import OUT_DIR, relative, shown
 from ..scenario import load_scenario, render_params
 from .sweep import completed
 
@@ -272,8 +275,9 @@ def execute_run(spec):
 
 
 def _record(spec, metrics, status, error=""):
-    """One row of the results: the run, its parameters, its status (``ok``, or ``failed`` with the
-    error) and its metrics (the SIL's ``status`` is the row's ``outcome``)."""
+    """One row of the results: the run, its parameters, its status (``ok``; ``failed`` with the
+    error; ``cancelled``, not run, with the reason) and its metrics (the SIL's ``status`` is the
+    row's ``outcome``; none but a run's that ran)."""
     m = metrics or {}
     row = {key: spec[key] for key in ("run", "scenario", "law", "grid_point", "draw", "seed")}
     row.update(status=status, error=error)
@@ -310,20 +314,41 @@ def _failed(spec, message):
     return _record(spec, None, "failed", message)
 
 
+def _chunk_not_run(chunk, status, message):
+    """The rows of a chunk that has no result of its own (``attempts`` unknown): ``failed`` (its
+    workers died) or ``cancelled`` (the campaign was stopped before it ended)."""
+    return [dict(_record(spec, None, status, message), attempts=None) for spec in chunk]
+
+
 def _chunk_failed(chunk, message):
-    return [dict(_failed(spec, message), attempts=None) for spec in chunk]
+    return _chunk_not_run(chunk, "failed", message)
 
 
-def chunks(specs, workers, largest=16):
-    """The specs in chunks of consecutive runs: at least 8 chunks per worker where there are runs
-    enough, at most ``largest`` runs each (a task of tens of milliseconds would spend a fifth of
-    its time in the engine; a killed worker's chunk is run again whole)."""
-    size = max(1, min(largest, len(specs) // (8 * max(workers, 1))))
-    return [specs[i:i + size] for i in range(0, len(specs), size)]
+def chunks(specs, workers, largest=16, smallest=2):
+    """The specs in chunks of consecutive runs that shrink towards the end (guided self-scheduling):
+    each takes a quarter of a worker's share of the runs not yet chunked, ``left // (2 *
+    workers)``, at most ``largest`` and at least ``smallest`` runs (the last chunk may have fewer).
+    A task costs the engine a few milliseconds of CPU (about 6 ms measured on 2 cores, half a run
+    of the planar3 campaigns), so the chunks are large while many runs are left; the last ones are
+    small, so the workers end close together instead of one waiting for the other's last chunk
+    (docs/campaigns.md, "Throughput"). At most ``largest``: a killed worker's chunk is run again
+    whole, and an interrupted campaign loses the chunks that were running."""
+    out, start = [], 0
+    while start < len(specs):
+        left = len(specs) - start
+        size = min(left, max(smallest, min(largest, left // (2 * max(workers, 1)))))
+        out.append(specs[start:start + size])
+        start += size
+    return out
 
 
 def results_dir(campaign, out_dir=OUT_DIR):
     return Path(out_dir) / "campaigns" / campaign.name
+
+
+class CampaignInterrupted(Interrupted):
+    """A campaign stopped by Ctrl-C or a stop signal: its finished runs written (if any finished),
+    the others recorded as cancelled; ``detail`` says how many and where."""
 
 
 def run_campaign(campaign, client, out_dir=OUT_DIR, progress=True, on_result=None):
@@ -333,23 +358,85 @@ def run_campaign(campaign, client, out_dir=OUT_DIR, progress=True, on_result=Non
     -------
     (pandas.DataFrame, dict)
         One row per run (sorted by run id) and the summary (:func:`summarise`).
-    """
-    import pandas as pd
 
-    from .engine import run_tasks
+    Raises
+    ------
+    CampaignInterrupted
+        Ctrl-C or a stop signal came during the runs: the runs that finished (their results had
+        reached this process) are written with the others as ``cancelled`` rows, the summary
+        marked ``interrupted``; nothing is written if no run finished. The writing is not cut
+        short by a further signal (:func:`codegen.interrupts.deferred_interrupts`).
+    """
+    from .engine import TasksInterrupted, run_tasks
 
     specs = run_specs(campaign, out_dir)
     workers = len(client.scheduler_info()["workers"])
+    parts = chunks(specs, workers)
     start = time.perf_counter()
-    done = run_tasks(client, run_chunk, chunks(specs, workers), _chunk_failed, progress=progress,
-                     on_result=on_result, weight=len)
-    elapsed = time.perf_counter() - start
-    frame = pd.DataFrame([row for rows in done for row in rows]).sort_values("run", ignore_index=True)
-    summary = summarise(campaign, frame)
-    summary["timing"] = {"wall_time": elapsed, "workers": workers,
-                         "sil_time": float(frame["wall_time"].fillna(0).sum())}
-    write_results(campaign, frame, summary, out_dir)
+    try:
+        done, stop = run_tasks(client, run_chunk, parts, _chunk_failed, progress=progress, on_result=on_result,
+                               weight=len), None
+    except TasksInterrupted as e:
+        done, stop = e.results, e
+    with deferred_interrupts(redeliver=stop is None):
+        if stop is not None:
+            why = f"cancelled: the campaign was stopped by {signal.Signals(stop.signum).name}"
+            done = [rows if rows is not None else _chunk_not_run(part, "cancelled", why) for rows, part in zip(done, parts)]
+        frame, summary = _results(campaign, done, stop is not None, time.perf_counter() - start, workers)
+        if stop is None or summary["finished"]:
+            write_results(campaign, frame, summary, out_dir)
+    if stop is not None:
+        raise CampaignInterrupted(stop.signum, _interrupted_detail(campaign, summary, out_dir))
     return frame, summary
+
+
+def _results(campaign, done, interrupted, elapsed, workers):
+    """The frame of every run and the summary, with the timing."""
+    import pandas as pd
+
+    frame = pd.DataFrame([row for rows in done for row in rows]).sort_values("run", ignore_index=True)
+    summary = summarise(campaign, frame, interrupted)
+    summary["timing"] = {"wall_time": elapsed, "workers": workers, "sil_time": float(frame["wall_time"].fillna(0).sum())}
+    return frame, summary
+
+
+def _interrupted_detail(campaign, summary, out_dir):
+    if not summary["finished"]:
+        return f"campaign {campaign.name}: no run had finished; nothing written"
+    return (f"campaign {campaign.name}: {summary['finished']} of {summary['runs']} runs finished, written to "
+            f"{shown(results_dir(campaign, out_dir))}/ (the other {summary['runs'] - summary['finished']} "
+            "recorded as cancelled)")
+
+
+def plant_weights(model):
+    """Per drawn plant scale the report plots success against (a family), the weight of each of
+    its entries in the family's error ``sum_i w_i (s_i - 1)`` (:func:`codegen.paper.campaigns.
+    family_error`).
+
+    Masses and inertias: the bodies' shares of the mass matrix's diagonal at the start posture
+    (``q_rest``), through the body's mass (``m_b |J_c,b e_j|^2``, its centre of mass's Jacobian)
+    and through its rotational inertia (``(J_w,b e_j)^T I_b J_w,b e_j``), each over ``M_jj`` and
+    averaged over the coordinates ``j``. The error is then the mean relative change of ``M_jj``,
+    the inertia each coordinate sees, that the family's scales make (exactly: ``M`` is linear in a
+    body's mass and inertia about its fixed centre of mass), unit-free with prismatic and revolute
+    coordinates together; a body that does not rotate (planar3's base) weighs nothing through its
+    inertia, a massless one nothing through its mass. The bodies in the order of the plant vector,
+    one per joint, as ``fd_param`` reads them. Stiffness and damping of the base, damping of the
+    joints: ``1 / count`` each (the mean scale error: each a spring or damper of its own)."""
+    import pinocchio as pin
+
+    pm, data = model.pin_model, model.pin_model.createData()
+    diagonal = np.diag(pin.crba(pm, data, model.q_rest))
+    pin.computeJointJacobians(pm, data, model.q_rest)
+    through_mass, through_inertia = [], []
+    for joint in range(1, model.nv + 1):
+        body, jacobian = pm.inertias[joint], pin.getJointJacobian(pm, data, joint, pin.ReferenceFrame.LOCAL)
+        linear, angular = jacobian[:3] - pin.skew(body.lever) @ jacobian[3:], jacobian[3:]
+        through_mass.append(float(np.mean(body.mass * (linear ** 2).sum(axis=0) / diagonal)))
+        through_inertia.append(float(np.mean(np.einsum("ij,ik,kj->j", angular, body.inertia, angular) / diagonal)))
+    return {"plant_mass_scale": through_mass, "plant_inertia_scale": through_inertia,
+            "plant_stiffness_scale": [1.0 / model.k] * model.k, "plant_damping_scale": [1.0 / model.k] * model.k,
+            "plant_joint_damping_scale": [1.0 / model.n] * model.n}
 
 
 def _p95(values):
@@ -357,15 +444,20 @@ def _p95(values):
     return float(np.percentile(values, 95)) if values else None
 
 
-def summarise(campaign, frame):
-    """Per scenario: runs, failed runs (the engine's), runs that completed their motion, successes
-    (completed, final tip error under 1 mm) and their rate, breakdowns, the 95th percentiles of
-    the peak base deflection and of the largest tip error over the runs that ran."""
+def summarise(campaign, frame, interrupted=False):
+    """Per scenario: the runs that finished (ran, or failed in the engine) and those cancelled by an
+    interruption, the failed runs, the runs that completed their motion, successes (completed,
+    final tip error under 1 mm) and their rate, breakdowns, the 95th percentiles of the peak base
+    deflection and of the largest tip error over the runs that ran. Over the campaign: its runs
+    (every row), those that finished, whether it was interrupted, and the model's
+    :func:`plant_weights` (the report's plots read the drawn plants with them)."""
     per = {}
     for scenario in campaign.scenarios:
         rows = frame[frame["scenario"] == scenario.ref]
         ran = rows[rows["status"] == "ok"]
-        per[scenario.ref] = {"runs": int(len(rows)), "failed": int((rows["status"] == "failed").sum()),
+        cancelled = int((rows["status"] == "cancelled").sum())
+        per[scenario.ref] = {"runs": int(len(rows)) - cancelled, "cancelled": cancelled,
+                             "failed": int((rows["status"] == "failed").sum()),
                              "completed": int((ran["outcome"] == "completed").sum()),
                              "successes": int(ran["success"].sum()),
                              "success_rate": float(ran["success"].mean()) if len(ran) else None,
@@ -374,15 +466,19 @@ def summarise(campaign, frame):
                              "p95_max_tip_error": _p95(ran["max_tip_error"].tolist())}
     return {"campaign": campaign.name, "file": relative(campaign.path), "description": campaign.description,
             "model": campaign.model.name, "seed": campaign.seed, "draws": campaign.runs,
-            "grid_points": len(_grid_points(campaign)), "runs": int(len(frame)), "scenarios": per}
+            "grid_points": len(_grid_points(campaign)), "runs": int(len(frame)),
+            "finished": sum(s["runs"] for s in per.values()), "interrupted": bool(interrupted), "scenarios": per,
+            "plant_weights": plant_weights(campaign.model)}
 
 
 def write_results(campaign, frame, summary, out_dir=OUT_DIR):
-    """``runs.parquet`` and ``summary.json`` under ``<out>/campaigns/<name>/``, each whole."""
+    """``runs.parquet`` and ``summary.json`` under ``<out>/campaigns/<name>/``, each whole, the two
+    with the stop signals held back (a Ctrl-C between them would leave a pair of two campaigns)."""
     folder = results_dir(campaign, out_dir)
     folder.mkdir(parents=True, exist_ok=True)
-    write_file(folder / "runs.parquet", lambda f: frame.to_parquet(f, index=False), mode="wb")
-    write_text(folder / "summary.json", json.dumps(summary, indent=1) + "\n")
+    with deferred_interrupts():
+        write_file(folder / "runs.parquet", lambda f: frame.to_parquet(f, index=False), mode="wb")
+        write_text(folder / "summary.json", json.dumps(summary, indent=1) + "\n")
     return folder
 
 
@@ -396,7 +492,8 @@ def load_results(folder):
 
 def format_summary(summary):
     """The summary as a plain-text table."""
-    lines = [f"campaign {summary['campaign']} ({summary['model']}, {summary['runs']} runs, seed {summary['seed']})",
+    lines = [f"campaign {summary['campaign']} ({summary['model']}, {summary['runs']} runs, seed {summary['seed']})"
+             + (f", interrupted: {summary['finished']} finished" if summary["interrupted"] else ""),
              f"  {'scenario':28s} {'runs':>5s} {'failed':>6s} {'completed':>9s} {'success':>8s} {'p95 defl.':>10s} "
              f"{'p95 tip err':>11s}"]
     for ref, s in summary["scenarios"].items():
