@@ -56,7 +56,7 @@ def main(argv=None) -> int:
     gen = [(n, s) for n, s, t in syms if n.startswith(args.prefix) and t in "Tt"]
     gen_code = sum(s for _, s in gen)
     runtime = ("ctl_step", "ctl_init", "ctl_terminate", "ctl_params_check", "ctl_params_default",
-               "genfn_call", "genfn_check", "traj_init", "traj_replan", "traj_time_law",
+               "ctl_in_range", "genfn_call", "genfn_check", "traj_init", "traj_replan", "traj_time_law",
                "traj_reference", "traj_project")
     rt_code = sum(by_name[n][0] for n in runtime if n in by_name)
     lines = [

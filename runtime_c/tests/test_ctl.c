@@ -82,6 +82,22 @@ static int exact_step(const ctl_params_t *p, double t, const double q[FBM_NV], c
     return st == expected && torque_equal(tau, want);
 }
 
+/* A range's bounds as its kinds say, written here from the kinds' meaning, not from the
+ * generated tables: (0, 1] and [-1, unbounded). */
+static void test_ranges(void)
+{
+    const ctl_range_t open_low = {FBM_BOUND_EXCL, 0.0, FBM_BOUND_INCL, 1.0, "in (0, 1]"};
+    const ctl_range_t closed_low = {FBM_BOUND_INCL, -1.0, FBM_BOUND_NONE, 0.0, ">= -1"};
+    check(!ctl_in_range(&open_low, 0.0) && ctl_in_range(&open_low, 1e-300) && ctl_in_range(&open_low, 1.0),
+          "(0, 1]: 0 out, the smallest positive and 1 in");
+    check(!ctl_in_range(&open_low, nextafter(1.0, 2.0)), "(0, 1]: the next double above 1 out");
+    check(ctl_in_range(&closed_low, -1.0) && !ctl_in_range(&closed_low, nextafter(-1.0, -2.0)) &&
+          ctl_in_range(&closed_low, 1e300), "[-1, unbounded): -1 in, below it out, 1e300 in");
+    check(!ctl_in_range(&closed_low, NAN) && !ctl_in_range(&closed_low, INFINITY) &&
+          !ctl_in_range(&closed_low, -INFINITY), "NaN and the infinities are out of every range");
+    check(!ctl_in_range(NULL, 0.5), "a NULL range holds nothing");
+}
+
 static void test_bad_inputs_and_recovery(void)
 {
     ctl_params_t p;
@@ -136,6 +152,7 @@ int main(void)
 {
     test_order_of_calls();
     test_bad_tables();
+    test_ranges();
     test_bad_inputs_and_recovery();
     return check_summary();
 }
