@@ -68,6 +68,7 @@ help:
 	@echo "make test      everything above, the flight checks and the bench build, then the whole suite"
 	@echo "make test-py   the Python suite on the built libraries (the rest skips with a reason)"
 	@echo "make check     the flight-style checks of the C (docs/flight.md)"
+	@echo "make flight-numbers  docs/flight.md's stack and size tables from the checks' reports"
 	@echo "make simulate  the paper's six scenarios and the other two versions of Sim. B (logs in out/)"
 	@echo "make analyze   linearised stability analysis along those runs (out/analysis/)"
 	@echo "make report    figures and out/report.html from those logs"

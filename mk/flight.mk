@@ -47,11 +47,16 @@ FUZZ_OPTS = -seed=1 -max_len=8192 -timeout=10 -dict=tools/fuzz_params.dict -prin
 
 FLIGHT_REPORTS := $(foreach m,$(FLIGHT_MODELS),build/$(m)/flight/report.txt)
 
-.PHONY: check fuzz flight-tools
+.PHONY: check fuzz flight-tools flight-numbers
 
 check: $(FLIGHT_REPORTS)
 	@for r in $(FLIGHT_REPORTS); do echo "== $$r"; cat $$r; done
 	@echo "== check: every flight check passed for $(FLIGHT_MODELS)"
+
+# The stack and size tables of docs/flight.md, from this machine's reports (not part of `check`:
+# the numbers are the compilers', and the docs keep the last ones written on purpose).
+flight-numbers: $(FLIGHT_REPORTS)
+	$(PY) tools/flight_numbers.py docs/flight.md $(FLIGHT_REPORTS)
 
 flight-tools:
 	@missing=""; \
