@@ -52,7 +52,7 @@ class Range:
         self.low, self.high, self.low_open, self.unit, self._words = low, high, low_open, unit, words
 
     def __contains__(self, x):
-        if x != x or x in (float("inf"), float("-inf")):
+        if x != x or x in (float("inf"), float("-inf")):  # not math.isfinite: an int beyond a double's range
             return False
         above = self.low is None or (x > self.low if self.low_open else x >= self.low)
         return above and (self.high is None or x <= self.high)

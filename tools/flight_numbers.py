@@ -7,17 +7,17 @@ Each REPORT is a build/<model>/flight/report.txt. The text of DOC between the li
 "<!-- flight numbers: ... -->" and the line "<!-- end of flight numbers -->" is replaced by the
 worst stack depths of every entry (x86-64 and Cortex-M7), the stack a Cortex-M7 target needs for
 `ctl_step`, and the controller's code and data on the Cortex-M7, per model in the order given;
-the rest of DOC is left as it is, and DOC is replaced whole (a temporary file, then a rename).
+the rest of DOC is left as it is, and DOC is replaced whole (codegen.emit.atomic.write_text).
 `make flight-numbers` runs it after `make check`.
 """
 
 from __future__ import annotations
 
-import os
 import re
 import sys
-import tempfile
 from pathlib import Path
+
+from codegen.emit.atomic import write_text
 
 BEGIN = "<!-- flight numbers: written by `make flight-numbers` from build/<model>/flight/report.txt; do not edit -->"
 END = "<!-- end of flight numbers -->"
@@ -100,24 +100,6 @@ def rewrite(doc, block):
     return doc[:start + len(BEGIN) + 1] + block + doc[end:]
 
 
-def _replace(path, text):
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-        os.chmod(tmp, 0o666 & ~_umask())
-        os.replace(tmp, path)
-    except BaseException:
-        os.unlink(tmp)
-        raise
-
-
-def _umask():
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
 def main(argv=None):
     args = sys.argv[1:] if argv is None else argv
     if len(args) < 2:
@@ -130,7 +112,7 @@ def main(argv=None):
         print(f"flight_numbers: {e}", file=sys.stderr)
         return 1
     if text != doc.read_text():
-        _replace(doc, text)
+        write_text(doc, text)
     print(f"flight_numbers: {doc} from {', '.join(reports)}")
     return 0
 

@@ -157,7 +157,7 @@ def run_tasks(client, function, specs, failed, progress=True, on_result=None, we
     index = {f.key: i for i, f in enumerate(futures)}
     results = [None] * len(specs)
     weights = [weight(spec) if weight else 1 for spec in specs]
-    done = 0
+    done, total = 0, sum(weights)
     try:
         for future in as_completed(futures):
             i = index[future.key]
@@ -166,7 +166,7 @@ def run_tasks(client, function, specs, failed, progress=True, on_result=None, we
                 on_result(i, results[i])
             done += weights[i]
             if progress:
-                sys.stderr.write(progress_bar(done, sum(weights)))
+                sys.stderr.write(progress_bar(done, total))
                 sys.stderr.flush()
     except KeyboardInterrupt:
         raise TasksInterrupted(signal.SIGINT, results) from None
