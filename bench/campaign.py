@@ -58,9 +58,9 @@ from codegen.sim import campaign as cmp  # noqa: E402
 from codegen.sim.engine import dask_client, run_tasks  # noqa: E402
 from codegen.sim.simulate import sil_executable  # noqa: E402
 
-#: (label, scenario, runs): a light planar run (about 10 ms: the engine's overhead shows) and a
-#: JEMRMS run (about a tenth of a second).
-CASES = (("planar3/slow_sr", "planar3/slow_sr", 96), ("jemrms_sfa/sim_a", "jemrms_sfa/sim_a", 48))
+#: (label, scenario, runs): a light planar run (about 13 ms: the engine's overhead shows), as many
+#: as a shipped planar3 campaign has per scenario, and a JEMRMS run (about a tenth of a second).
+CASES = (("planar3/slow_sr", "planar3/slow_sr", 200), ("jemrms_sfa/sim_a", "jemrms_sfa/sim_a", 48))
 #: The key of out/bench.json this bench writes.
 KEY = "campaign_throughput"
 #: The targets: the engine on one worker within 20 % of the bare runs, two workers 1.7 x one.

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import logging
 import os
+import pickle
 import signal
 import sys
 import uuid
@@ -151,9 +152,10 @@ def run_tasks(client, function, specs, failed, progress=True, on_result=None, we
     from distributed import as_completed
 
     token = uuid.uuid4().hex[:8]
-    # one graph for every task (a submit per task costs the scheduler a graph each)
-    futures = client.map(function, specs, key=[f"{function.__name__}-{token}-{i}" for i in range(len(specs))],
-                         retries=RETRIES, pure=False)
+    # one graph for every task (a submit per task costs the scheduler a graph each), each task's
+    # function and spec as one opaque pickle (:func:`run_packed`)
+    futures = client.map(run_packed, [_packed(function, spec) for spec in specs],
+                         key=[f"{function.__name__}-{token}-{i}" for i in range(len(specs))], retries=RETRIES, pure=False)
     index = {f.key: i for i, f in enumerate(futures)}
     results = [None] * len(specs)
     weights = [weight(spec) if weight else 1 for spec in specs]
@@ -176,6 +178,19 @@ def run_tasks(client, function, specs, failed, progress=True, on_result=None, we
         if progress:
             sys.stderr.write("\n")
     return results
+
+
+def _packed(function, spec):
+    return pickle.dumps((function, spec), protocol=pickle.HIGHEST_PROTOCOL)
+
+
+def run_packed(blob):
+    """A task on a worker: ``function(spec)``, both from :func:`_packed`'s bytes. Dask walks the
+    nested lists and dicts of a task's arguments, on the client and again on the scheduler (in the
+    client's process on a local cluster); bytes it passes through as they are (docs/campaigns.md,
+    "Throughput")."""
+    function, spec = pickle.loads(blob)
+    return function(spec)
 
 
 def _result_or_failure(future, spec, failed):
