@@ -26,7 +26,10 @@ ratios are taken per round and their medians reported (with their range over the
               which no scheduler can beat;
   efficiency_2  speedup_2 / ceiling_2: the engine's share of the machine's ceiling;
   per_core_1  bare time / 1-worker time (1: the engine costs nothing; target >= 0.8);
-  per_core_2  bare time / (2 x 2-worker time).
+  per_core_2  bare time / (2 x 2-worker time);
+  sil_per_core_1, sil_per_core_2  the same against the SIL alone (one process at a time for one
+              worker, two at a time for two workers): the engine and its Python per run against
+              no Python at all (target >= 0.8 for both).
 
 Each is also given as the ratio of the ways' fastest rounds ("best": other jobs on the machine only
 ever add time, so a way's fastest round is the one they disturbed least).
@@ -153,7 +156,8 @@ def ratios(t):
     """The ratios of a set of times, one per way (a round's, or the fastest of each way's)."""
     speedup, ceiling = t["1 worker"] / t["2 workers"], t["SIL alone"] / t["SIL, 2 at once"]
     return {"speedup_2": speedup, "ceiling_2": ceiling, "efficiency_2": speedup / ceiling,
-            "per_core_1": t["bare"] / t["1 worker"], "per_core_2": t["bare"] / (2 * t["2 workers"])}
+            "per_core_1": t["bare"] / t["1 worker"], "per_core_2": t["bare"] / (2 * t["2 workers"]),
+            "sil_per_core_1": t["SIL alone"] / t["1 worker"], "sil_per_core_2": t["SIL, 2 at once"] / t["2 workers"]}
 
 
 def summarise(rounds, runs):
@@ -168,7 +172,7 @@ def summarise(rounds, runs):
     for key in per_round[0]:
         values = [r[key] for r in per_round]
         out[key], out[f"{key}_range"] = statistics.median(values), [min(values), max(values)]
-    out["targets_met"] = {"per_core_1": out["per_core_1"] >= TARGET_PER_CORE,
+    out["targets_met"] = {**{key: out[key] >= TARGET_PER_CORE for key in ("per_core_1", "sil_per_core_1", "sil_per_core_2")},
                           "speedup_2": out["speedup_2"] >= TARGET_SPEEDUP,
                           "speedup_2_measurable": out["ceiling_2"] >= TARGET_SPEEDUP}
     return out
@@ -202,15 +206,20 @@ def render(result):
              "- **the engine's efficiency**: the speed-up over the ceiling (1: the engine loses nothing of what "
              "the machine gives);",
              "- **per core**: bare time over engine time times workers (1 = no overhead; target >= 0.8 on one "
-             "worker).", "",
+             "worker);",
+             "- **per core against the SIL alone**: the SIL alone's time over the engine's, one process at a time "
+             "against one worker and two at a time against two workers (no Python at all on the SIL's side; "
+             "target >= 0.8 for both).", "",
              "| case | runs | SIL alone per run | per core, 1 worker | speed-up, 2 workers | the machine's ceiling, "
-             "2 SIL at once | the engine's efficiency | per core, 2 workers | 1.7 met / measurable here |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "2 SIL at once | the engine's efficiency | per core, 2 workers | per core against the SIL alone, "
+             "1 / 2 workers | 1.7 met / measurable here |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for label, c in result["cases"].items():
         met = c["targets_met"]
         lines.append(f"| {label} | {c['runs']} | {c['per_run_ms']['SIL alone']:.1f} ms | {_range(c, 'per_core_1')} | "
                      f"{_range(c, 'speedup_2')} | {_range(c, 'ceiling_2')} | {_range(c, 'efficiency_2')} | "
-                     f"{_range(c, 'per_core_2')} | {'yes' if met['speedup_2'] else 'no'} / "
+                     f"{_range(c, 'per_core_2')} | {_range(c, 'sil_per_core_1')} / {_range(c, 'sil_per_core_2')} | "
+                     f"{'yes' if met['speedup_2'] else 'no'} / "
                      f"{'yes' if met['speedup_2_measurable'] else 'no'} |")
     lines += ["", END, ""]
     return "\n".join(lines)
@@ -257,7 +266,8 @@ def main(argv=None):
             print(f"{label}: {runs} runs, SIL alone {c['per_run_ms']['SIL alone']:.1f} ms per run; speed-up, 2 workers "
                   f"{_range(c, 'speedup_2')}; the machine's ceiling {_range(c, 'ceiling_2')}; efficiency "
                   f"{_range(c, 'efficiency_2')}; per core 1 worker {_range(c, 'per_core_1')}, 2 workers "
-                  f"{_range(c, 'per_core_2')}", flush=True)
+                  f"{_range(c, 'per_core_2')}; against the SIL alone {_range(c, 'sil_per_core_1')}, "
+                  f"{_range(c, 'sil_per_core_2')}", flush=True)
     result = {"repeats": args.repeats, "load_before": load_before, "load_after": [round(x, 2) for x in os.getloadavg()],
               "cluster_start": cluster_start, "cases": cases}
     write_json(args.json, result)

@@ -143,4 +143,8 @@ def test_campaign_throughput_takes_its_ratios_within_rounds_and_from_the_fastest
     # the fastest rounds: bare, 1 worker and SIL alone in round 0; 2 workers and 2 SIL at once too
     assert c["best"]["speedup_2"] == pytest.approx(1.8) and c["best"]["ceiling_2"] == pytest.approx(2.0)
     assert c["per_run_ms"]["SIL alone"] == pytest.approx(1e3 * 16.0 / 40)
-    assert c["targets_met"] == {"per_core_1": True, "speedup_2": True, "speedup_2_measurable": True}
+    # against the SIL alone: 8 / 10 on one worker; (8 / ceiling) / (10 / speed-up) on two
+    assert c["sil_per_core_1"] == pytest.approx(0.8)
+    assert c["sil_per_core_2"] == pytest.approx(statistics.median([0.8 * s / c_ for s, c_ in zip(speedups, ceilings)]))
+    assert c["targets_met"] == {"per_core_1": True, "sil_per_core_1": True, "sil_per_core_2": False,
+                                "speedup_2": True, "speedup_2_measurable": True}
