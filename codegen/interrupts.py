@@ -66,3 +66,23 @@ def first_stop_only():
         yield
     finally:
         _restore(previous)
+
+
+def block_sigint():
+    """Block SIGINT in this thread; returns the previous mask, for :func:`restore_mask`.
+
+    The threads and the processes started from a thread that blocks it inherit the block, the
+    processes through ``exec`` too: a Ctrl-C at a terminal, sent to every process of the command,
+    stays pending in them instead of stopping a process that has not yet set its own handling (a
+    Dask worker still importing). Restoring the mask delivers a pending SIGINT to this process.
+    Where threads cannot block signals (no ``pthread_sigmask``), nothing is blocked.
+    """
+    if not hasattr(signal, "pthread_sigmask"):
+        return None
+    return signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+
+
+def restore_mask(previous):
+    """Undo :func:`block_sigint`: a SIGINT that came meanwhile is handled now."""
+    if previous is not None:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)

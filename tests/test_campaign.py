@@ -11,6 +11,7 @@ import signal
 import subprocess
 import sys
 import textwrap
+import time
 from pathlib import Path
 
 import numpy as np
@@ -328,6 +329,61 @@ def test_a_stopped_campaign_writes_the_runs_that_finished(built, tmp_path, signu
     from codegen.paper.campaigns import write_campaign_report
 
     assert f"Interrupted: {len(finished)} of {len(specs)} runs finished" in write_campaign_report(out).read_text()
+
+
+#: ``fbm campaign`` with a Ctrl-C sent to its process group as soon as the local cluster's first
+#: worker process exists: the worker is then still importing, before it can ignore SIGINT.
+_CTRL_C_AT_START = """
+import os, signal, sys, threading, time
+import psutil
+import codegen.sim.engine as engine
+from codegen.cli import main
+
+signal.signal(signal.SIGINT, signal.default_int_handler)  # even if started with SIGINT ignored
+
+def ctrl_c_at_the_first_worker():
+    while not [p for p in psutil.Process().children() if "spawn_main" in " ".join(p.cmdline())]:
+        time.sleep(0.001)
+    os.killpg(0, signal.SIGINT)
+
+start = engine._local_cluster
+def local_cluster(n):
+    threading.Thread(target=ctrl_c_at_the_first_worker, daemon=True).start()
+    return start(n)
+
+engine._local_cluster = local_cluster
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def test_a_ctrl_c_while_the_cluster_starts_stops_it_whole(built, tmp_path):
+    """Ctrl-C to the process group while the workers start: the command says it was interrupted
+    (130, one line, no traceback of its own or of a worker), writes nothing and leaves no process
+    of its group running."""
+    import psutil
+
+    path = _write(tmp_path, SMALL.format(runs=2))
+    out = tmp_path / "out"
+    process = subprocess.Popen([sys.executable, "-c", _CTRL_C_AT_START, "campaign", str(path), "--out", str(out)],
+                               stderr=subprocess.PIPE, text=True, cwd=REPO_ROOT, start_new_session=True)
+    try:
+        _, stderr = process.communicate(timeout=120)
+    finally:
+        process.kill()
+    assert process.returncode == 128 + signal.SIGINT, stderr
+    assert "Traceback" not in stderr and stderr.strip().splitlines()[-1] == "fbm: interrupted", stderr
+    assert not (out / "campaigns" / "small").exists()
+    deadline = time.monotonic() + 30
+    while (left := [p for p in psutil.process_iter() if _group(p) == process.pid]) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not left, f"left running: {left}"
+
+
+def _group(p):
+    try:
+        return os.getpgid(p.pid)
+    except (ProcessLookupError, PermissionError):
+        return None
 
 
 def test_a_campaign_stopped_before_any_run_finished_writes_nothing(built, tmp_path, monkeypatch):

@@ -23,7 +23,7 @@ import uuid
 from contextlib import contextmanager
 
 from ..errors import Interrupted, ModelError
-from ..interrupts import deferred_interrupts
+from ..interrupts import block_sigint, deferred_interrupts, restore_mask
 
 #: Times a task is run again after it raised, or after its worker died.
 RETRIES = 1
@@ -52,6 +52,8 @@ def dask_client(scheduler=None, workers=None):
     The client is closed and a local cluster shut down with the stop signals held back
     (:func:`codegen.interrupts.deferred_interrupts`), so a second Ctrl-C cannot leave its workers
     running."""
+    from multiprocessing import resource_tracker
+
     from distributed import Client
 
     if scheduler:
@@ -62,8 +64,20 @@ def dask_client(scheduler=None, workers=None):
         with _shut_down_after(client.close):
             yield client
         return
-    cluster = _local_cluster(workers or default_workers())
+    # SIGINT blocked while the cluster starts: its workers inherit the block until they ignore
+    # SIGINT (dask_setup), and a Ctrl-C meanwhile stops the command once the cluster can be shut
+    # down (a worker stopped while it imports leaves the cluster unable to close cleanly).
+    # multiprocessing's resource tracker, started with the first worker, unblocks SIGINT in the
+    # thread that starts it: it is started before the block
+    resource_tracker.ensure_running()
+    mask = block_sigint()
+    try:
+        cluster = _local_cluster(workers or default_workers())
+    except BaseException:
+        restore_mask(mask)
+        raise
     with _shut_down_after(cluster.close):
+        restore_mask(mask)
         client = Client(cluster)
         with _shut_down_after(client.close):
             yield client
