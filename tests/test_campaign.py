@@ -341,8 +341,14 @@ from codegen.cli import main
 
 signal.signal(signal.SIGINT, signal.default_int_handler)  # even if started with SIGINT ignored
 
+def is_worker(p):
+    try:
+        return "spawn_main" in " ".join(p.cmdline())
+    except psutil.Error:  # ended meanwhile
+        return False
+
 def ctrl_c_at_the_first_worker():
-    while not [p for p in psutil.Process().children() if "spawn_main" in " ".join(p.cmdline())]:
+    while not any(is_worker(p) for p in psutil.Process().children()):
         time.sleep(0.001)
     os.killpg(0, signal.SIGINT)
 
@@ -365,7 +371,8 @@ def test_a_ctrl_c_while_the_cluster_starts_stops_it_whole(built, tmp_path):
     path = _write(tmp_path, SMALL.format(runs=2))
     out = tmp_path / "out"
     process = subprocess.Popen([sys.executable, "-c", _CTRL_C_AT_START, "campaign", str(path), "--out", str(out)],
-                               stderr=subprocess.PIPE, text=True, cwd=REPO_ROOT, start_new_session=True)
+                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, cwd=REPO_ROOT,
+                               start_new_session=True)
     try:
         _, stderr = process.communicate(timeout=120)
     finally:
