@@ -8,8 +8,8 @@ task whose worker died once (``allowed_failures = 1``); a task that raises is re
 ``retries = 1``. An existing cluster keeps its scheduler's setting (docs/campaigns.md says how to
 start one with the same). The local cluster leaves out what only a dashboard would show
 (:data:`LOCAL_CONFIG`), and its workers ignore SIGINT (blocked while they start): a Ctrl-C at a
-terminal reaches every process of the command, and it is the client's to stop the workers (:func:`run_tasks` gives back
-what finished, :func:`dask_client` shuts the cluster down).
+terminal reaches every process of the command, and it is the client's to stop the workers
+(:func:`run_tasks` gives back what finished, :func:`dask_client` shuts the cluster down).
 """
 
 from __future__ import annotations
