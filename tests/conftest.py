@@ -4,6 +4,7 @@ shipped scenario (helpers that are not fixtures: tests/helpers.py)."""
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
 from types import SimpleNamespace
 
@@ -16,6 +17,14 @@ from codegen.emit.generate import generate
 from codegen.model import load_model
 from codegen.paths import REPO_ROOT, generated_dir
 from helpers import ALL_MODELS, SHIPPED_MODELS, NumericReference, model_named, require_built
+
+
+def pytest_configure(config):
+    """SIGINT acts as at a terminal, also when the suite was started with it ignored (a
+    background job of a shell without job control, `nohup`): the tests of Ctrl-C send it to this
+    process and to the commands it starts, which inherit an ignored SIGINT through exec."""
+    if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 @pytest.fixture(scope="session")
