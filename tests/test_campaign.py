@@ -339,8 +339,6 @@ import psutil
 import codegen.sim.engine as engine
 from codegen.cli import main
 
-signal.signal(signal.SIGINT, signal.default_int_handler)  # even if started with SIGINT ignored
-
 def is_worker(p):
     try:
         return "spawn_main" in " ".join(p.cmdline())
@@ -589,7 +587,6 @@ def test_an_existing_cluster_started_as_docs_campaigns_says_gives_the_same_runs(
     """`dask scheduler` and `dask worker` (docs/campaigns.md, "On several machines"), reached with
     --scheduler: the same file gives the same runs as on the local cluster."""
     import socket
-    import time
 
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
